@@ -27,8 +27,12 @@ Time ratios, not times: the machine is shared, so the two codes run alternately
 case, and the table gives the median and the range of the per-repeat ratios of
 wall time and of throughput (particle-steps per second), with the error of the
 semi-major axis ``b = max(y)`` at t = 0.0076 s of both codes against ``1/a`` from
-the example's own ``exact_solution(tf)``. Both codes get the same thread count
-and the same ``OMP_WAIT_POLICY`` (sphkit's default, ``PASSIVE``, unless set).
+the example's own ``exact_solution(tf)``. Both codes get the same thread count.
+OpenMP's wait policy is each code's best on this machine: sphkit runs with its default
+(libgomp's spin-then-sleep, with fewer threads while other processes are busy:
+``sphkit.cores``) unless ``OMP_WAIT_POLICY`` is set; PySPH with
+``--pysph-wait-policy`` (default ``PASSIVE``, its fastest here: ``default`` leaves the
+variable unset, libgomp's spin-then-sleep, and ``ACTIVE`` always spins).
 sphkit's run time excludes assembly, JIT compilation and the first evaluation
 (reported as start-up); PySPH's is its "Run took".
 """
@@ -74,7 +78,7 @@ scheme:
   viscosity: {{name: monaghan_artificial, alpha: 0.1, beta: 0.0}}
   corrections: [{{name: xsph, eps: 0.5}}]
   integrator: midpoint
-  timestep: {{mode: adaptive, cfl: 0.3, force_factor: 0.3}}
+  timestep: {{mode: adaptive, cfl: 0.3, force_factor: 0.3{signal}}}
 run:
   t_end: {t_end!r}
   output_times: [{t_end!r}]
@@ -180,17 +184,12 @@ class SphkitBench:
         self.first_startup: dict[str, float] = {}
 
     def simulation(self, nx: int, kernel: str, t_end: float = T_END):
-        from sphkit.timestep import TimestepControl
-
-        text = STUDY.format(nx=nx, dx=1.0 / nx, kernel=kernel, t_end=t_end)
+        # PySPH's WCSPH criterion: CFL 0.3 on the pair signal (with c0, from the EOS) and on
+        # the force limit, its n_damp = 50 start-up ramp
+        signal = ", signal: pysph, ramp_steps: 50" if self.timestep == "pysph" else ""
+        text = STUDY.format(nx=nx, dx=1.0 / nx, kernel=kernel, t_end=t_end, signal=signal)
         (case,) = self._load(text, self.registry, file="<bench_pysph_drop>").cases()
-        sim = self._build(case, self.registry)
-        if self.timestep == "pysph":
-            # PySPH's WCSPH criterion: CFL 0.3 on the pair signal and on the force limit,
-            # c0 = 1400, its n_damp = 50 start-up ramp
-            support = sim.pipeline.chain.kernel.support_radius_factor
-            sim.timestep = TimestepControl("adaptive", cfl=0.3, force_factor=0.3, signal="pysph", ramp_steps=50, c0=1400.0, support=support)
-        return case, sim
+        return case, self._build(case, self.registry)
 
     def warm_up(self, kernel: str) -> float:
         """Compile (or load from the cache) everything the run loop calls, untimed."""
@@ -242,13 +241,14 @@ class PysphRun:
 
 
 class PysphBench:
-    def __init__(self, python: Path, scratch: Path, extra_args: list[str]):
+    def __init__(self, python: Path, scratch: Path, extra_args: list[str], wait_policy: str = "PASSIVE"):
         self.python = str(python)
         self.scratch = scratch
         self.extra_args = extra_args
-        # the same OpenMP wait policy as sphkit's loops (sphkit.jit sets PASSIVE unless told)
-        self.env = dict(os.environ, OMP_WAIT_POLICY=os.environ.get("OMP_WAIT_POLICY", "PASSIVE"))
-        self.env.pop("PYTHONPATH", None)
+        self.wait_policy = wait_policy
+        self.env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "PYTHONPATH")}
+        if wait_policy != "default":
+            self.env["OMP_WAIT_POLICY"] = wait_policy
         self._scripts: dict[str, list[str]] = {}
         self.version = self._py("import pysph; print(pysph.__version__)").strip()
 
@@ -387,6 +387,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timestep", choices=["pysph", "sphkit"], default="pysph", help="sphkit's time-step criterion: PySPH's (default, same steps) or its own")
     ap.add_argument("--pysph-args", default="--pfreq 1000000", help="extra arguments for the PySPH example (default: '--pfreq 1000000', output at the start and end only)")
     ap.add_argument("--keep", type=Path, default=None, help="keep PySPH's run directories here (default: a temporary directory)")
+    ap.add_argument(
+        "--pysph-wait-policy",
+        choices=["PASSIVE", "default", "ACTIVE"],
+        default="PASSIVE",
+        help="OMP_WAIT_POLICY for PySPH (default PASSIVE, its fastest on the 2-core machine; 'default' leaves it unset)",
+    )
     args = ap.parse_args(argv)
 
     def log(msg: str) -> None:
@@ -395,12 +401,12 @@ def main(argv: list[str] | None = None) -> int:
     scratch = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_pysph_drop_"))
     scratch.mkdir(parents=True, exist_ok=True)
     pysph_python = None if args.no_pysph else (args.pysph_python or (Path(os.environ[PYSPH_ENV]) if os.environ.get(PYSPH_ENV) else None))
-    pysph = PysphBench(pysph_python, scratch, args.pysph_args.split()) if pysph_python else None
+    pysph = PysphBench(pysph_python, scratch, args.pysph_args.split(), args.pysph_wait_policy) if pysph_python else None
 
     import numba
 
     import sphkit
-    import sphkit.jit  # noqa: F401  (sets sphkit's OpenMP wait policy)
+    import sphkit.jit  # noqa: F401
 
     print(f"# sphkit vs PySPH: elliptical drop (pysph.examples.elliptical_drop), t_end = {T_END} s\n")
     print(f"- sphkit {getattr(sphkit, '__version__', '?')} at {_git_state()}; numba {numba.__version__}; time step: {args.timestep}'s criterion")
@@ -408,7 +414,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"- PySPH {pysph.version} ({pysph.python}), cython backend, --openmp, extra args: {' '.join(pysph.extra_args) or '-'}")
     else:
         print(f"- PySPH: not run (no --pysph-python and no ${PYSPH_ENV})")
-    print(f"- machine: {os.cpu_count()} CPUs; load average at start {loadavg()}; OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')} for both codes")
+    sphkit_policy = os.environ.get("OMP_WAIT_POLICY") or "libgomp default (spin, then sleep) with sphkit.cores"
+    pysph_policy = pysph.wait_policy if pysph is not None else "-"
+    print(f"- machine: {os.cpu_count()} CPUs; load average at start {loadavg()}; OpenMP wait policy: sphkit {sphkit_policy}, PySPH {pysph_policy}")
     print(f"- {args.repeat} alternating runs per case; ratios are per pair of runs, median [range]\n")
 
     bench = SphkitBench(args.timestep)

@@ -37,6 +37,7 @@ PUBLIC_MODULES: tuple[str, ...] = (
     "sphkit.errors",
     "sphkit.integrate",
     "sphkit.jit",
+    "sphkit.pairloop",
     "sphkit.scene",
     "sphkit.run.executors",
     "sphkit.testing",

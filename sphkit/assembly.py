@@ -61,11 +61,18 @@ from sphkit.kernel_eval import CompiledKernel, as_compiled
 from sphkit.stages import Buffers, PostStep, Stage
 from sphkit.state import Layout
 from sphkit.terms import (
+    both_ends_scalar,
+    both_ends_stress,
+    both_ends_vector,
     fluid_pairs_only,
+    fluid_pairs_only_both,
     make_is_wall,
     make_stress_term,
+    no_stress_pair,
     no_stress_term,
+    sum_scalar_pairs,
     sum_scalar_terms,
+    sum_vector_pairs,
     sum_vector_terms,
 )
 
@@ -144,8 +151,10 @@ def assemble(
     rho0: float,
     periods: tuple[float, float, float] = (0.0, 0.0, 0.0),
     walls: bool = False,
+    approach: bool = False,
 ) -> Pipeline:
-    """Build the minimal compiled pipeline of a variant.
+    """Build the minimal compiled pipeline of a variant (``approach``: the formulation's
+    loop also measures PySPH's time-step signal, see ``FormulationContext.approach``).
 
     Pipelines are cached per process by the components' types and parameters,
     the dimension, ``rho0`` and the box: the compiled loops are stateless, so
@@ -160,10 +169,11 @@ def assemble(
         float(rho0),
         tuple(float(p) for p in periods),
         walls,
+        approach,
     )
     cached = _CACHE.get(key)
     if cached is None:
-        cached = _CACHE[key] = _assemble(parts, dim, rho0, periods, walls)
+        cached = _CACHE[key] = _assemble(parts, dim, rho0, periods, walls, approach)
     return cached
 
 
@@ -236,6 +246,7 @@ def _assemble(
     rho0: float,
     periods: tuple[float, float, float],
     walls: bool,
+    approach: bool = False,
 ) -> Pipeline:
     kinds = _sort(parts, walls)
     visc = parts.viscosity
@@ -281,12 +292,18 @@ def _assemble(
         is_wall=make_is_wall(layout.offset("kind") if wall_particles else None),
     )
     fused = [] if filter_pass else kinds.filters
+    stress = make_stress_term(dim, layout.offset("tau")) if isinstance(visc, StressViscosity) else None
     ctx = FormulationContext(
         **{f: getattr(base, f) for f in base.__dataclass_fields__},
         momentum_term=sum_vector_terms([visc.compile_pair(base)] if isinstance(visc, PairViscosity) else []),
-        stress_term=make_stress_term(dim, layout.offset("tau")) if isinstance(visc, StressViscosity) else no_stress_term,
+        stress_term=stress if stress is not None else no_stress_term,
         continuity_term=sum_scalar_terms([t.compile(base) for t in kinds.density]),
         advection_term=_advection(fused, base, wall_particles),
+        momentum_pair=sum_vector_pairs([_both(visc, base)] if isinstance(visc, PairViscosity) else []),
+        stress_pair=both_ends_stress(stress) if stress is not None else no_stress_pair,
+        continuity_pair=sum_scalar_pairs([_both(t, base) for t in kinds.density]),
+        advection_pair=_advection_pair(fused, base, wall_particles),
+        approach=(layout.offset("v"), dim) if approach else None,
     )
 
     def show(fields: Fields) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -390,6 +407,26 @@ def _advection(filters: Sequence[VelocityFilter], ctx: CompileContext, walls: bo
     of the sums and keep ``v* = v_wall``."""
     term = sum_vector_terms([f.compile(ctx) for f in filters])
     return fluid_pairs_only(term, ctx.is_wall) if filters and walls else term
+
+
+def _both(component: PairViscosity | VelocityFilter | DensityTerm, ctx: CompileContext) -> Any:
+    """A pair term seen from both ends: the component's own two-sided form, or its
+    one-sided term called from both ends."""
+    if isinstance(component, PairViscosity):
+        own = component.compile_pair_both(ctx)
+        return own if own is not None else both_ends_vector(component.compile_pair(ctx))
+    own = component.compile_both(ctx)
+    if own is not None:
+        return own
+    if isinstance(component, VelocityFilter):
+        return both_ends_vector(component.compile(ctx))
+    return both_ends_scalar(component.compile(ctx))
+
+
+def _advection_pair(filters: Sequence[VelocityFilter], ctx: CompileContext, walls: bool) -> Any:
+    """:func:`_advection` seen from both ends of a pair."""
+    pair = sum_vector_pairs([_both(f, ctx) for f in filters])
+    return fluid_pairs_only_both(pair, ctx.is_wall) if filters and walls else pair
 
 
 def _add_field(layout: Layout, spec: FieldSpec, dim: int, owner: Component) -> None:

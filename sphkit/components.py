@@ -340,6 +340,13 @@ class VelocityFilter(Correction):
     def compile(self, ctx: CompileContext) -> VectorPairTerm:
         raise NotImplementedError
 
+    def compile_both(self, ctx: CompileContext) -> Callable[..., Any] | None:
+        """Optionally, the term seen from both ends of a pair in one function (see
+        :class:`sphkit.context.FormulationContext`, ``advection_pair``), sharing the
+        arithmetic of the two ends; ``None`` (the default): sphkit calls the one-sided
+        term from both ends."""
+        return None
+
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("x", "v", "rho", "m"))
 
@@ -357,6 +364,11 @@ class DensityTerm(Correction):
 
     def compile(self, ctx: CompileContext) -> ScalarPairTerm:
         raise NotImplementedError
+
+    def compile_both(self, ctx: CompileContext) -> Callable[..., Any] | None:
+        """Optionally, the term seen from both ends of a pair in one function
+        (``continuity_pair``); ``None``: sphkit calls the one-sided term twice."""
+        return None
 
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("x", "rho", "m"))
@@ -415,6 +427,11 @@ class PairViscosity(Viscosity):
 
     def compile_pair(self, ctx: CompileContext) -> VectorPairTerm:
         raise NotImplementedError
+
+    def compile_pair_both(self, ctx: CompileContext) -> Callable[..., Any] | None:
+        """Optionally, the term seen from both ends of a pair in one function
+        (``momentum_pair``); ``None``: sphkit calls the one-sided term twice."""
+        return None
 
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("x", "v", "rho", "m", "c"))

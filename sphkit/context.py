@@ -87,9 +87,28 @@ class FormulationContext(CompileContext):
         ``dx_i/dt`` (a velocity filter summed in the formulation's loop); pass the
         kernel value seen from ``i``. The velocity to advect with is the field
         ``vstar`` (the columns of ``v`` unless a filter ran in its own pass).
+    momentum_pair, stress_pair, continuity_pair, advection_pair
+        The same terms seen from both ends of a pair, for loops that visit each pair
+        once (:func:`sphkit.pairloop.pairwise_loop`):
+        ``(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)`` returns the
+        term for ``i`` (kernel value ``wi``, gradient ``g``) and then for ``j``
+        (``wj``, ``hg``), equal to the one-sided term called as ``(j, i, P, -rx, -ry,
+        -rz, r, h, wj, hx, hy, hz)``; ``stress_pair(i, j, P, ci, cj, g.., di, dj, h..)``
+        likewise. Components that compile a two-sided form of their own share the
+        arithmetic of the two ends (the conformance kit checks it equals the one-sided).
+    approach
+        ``(column of v, dim)`` when the run's time step takes PySPH's pair signal: a
+        loop built with :func:`sphkit.pairloop.pairwise_loop` (``approach=ctx.approach``)
+        then returns the largest ``|v_ij . r_ij| / r_ij^2`` of its pairs, sparing the
+        time step its own pass over the pairs; ``None`` otherwise.
     """
 
     momentum_term: Any = None
     stress_term: Any = None
     continuity_term: Any = None
     advection_term: Any = None
+    momentum_pair: Any = None
+    stress_pair: Any = None
+    continuity_pair: Any = None
+    advection_pair: Any = None
+    approach: tuple[int, int] | None = None

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit_parallel, njit_particles, prange
 
 
 class System:
@@ -75,7 +75,7 @@ class System:
 # -- compiled block updates ------------------------------------------------------------
 
 
-@njit_parallel
+@njit_particles
 def _lincomb(out: np.ndarray, a: np.ndarray, b: np.ndarray, cb: float, c0: int, c1: int) -> None:
     """``out[:, c0:c1] = a[:, c0:c1] + cb * b[:, c0:c1]``."""
     for i in prange(out.shape[0]):
@@ -83,7 +83,7 @@ def _lincomb(out: np.ndarray, a: np.ndarray, b: np.ndarray, cb: float, c0: int, 
             out[i, c] = a[i, c] + cb * b[i, c]
 
 
-@njit_parallel
+@njit_particles
 def _store_delta(R: np.ndarray, P: np.ndarray, dim: int, delta: np.ndarray) -> None:
     """``delta = R_x - v`` at the state the rates were evaluated at."""
     for i in prange(P.shape[0]):
@@ -161,7 +161,7 @@ class RungeKuttaStepper:
         sys_.state_changed()
 
 
-@njit_parallel
+@njit_particles
 def _combine(P: np.ndarray, y0: np.ndarray, k: np.ndarray, coeffs: np.ndarray, stages: int, dt: float, ne: int) -> None:
     """``P[:, :ne] = y0 + sum_{j < stages} (dt coeffs[j]) k[j]``, the terms added in
     order of ``j`` and zero coefficients skipped (as a sequence of axpys would)."""
@@ -174,7 +174,7 @@ def _combine(P: np.ndarray, y0: np.ndarray, k: np.ndarray, coeffs: np.ndarray, s
             P[i, c] = y
 
 
-@njit_parallel
+@njit_particles
 def _copy_block(out: np.ndarray, a: np.ndarray, ne: int) -> None:
     for i in prange(out.shape[0]):
         for c in range(ne):
@@ -295,7 +295,7 @@ class SplittingStepper:
         s.state_changed()
 
 
-@njit_parallel
+@njit_particles
 def _drift_with(P: np.ndarray, delta: np.ndarray, c: float, dim: int) -> None:
     for i in prange(P.shape[0]):
         for a in range(dim):

@@ -31,15 +31,19 @@ from numba.core.registry import CPUDispatcher
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-#: The OpenMP runtime numba's parallel loops run on (GNU libgomp) keeps its worker
-#: threads spinning for a while after every parallel region. A time step runs a dozen
-#: short regions with serial work between them, so on a shared machine the spinning
-#: workers take the cores the main thread and the other processes need: measured on a
-#: busy 2-core machine, a step of 22,500 particles took 64 ms with spinning workers and
-#: 8.6 ms with sleeping ones. Workers therefore sleep (``OMP_WAIT_POLICY=PASSIVE``)
-#: unless the environment says otherwise; the runtime reads the variable when it
-#: starts, at the first parallel loop.
-WAIT_POLICY = os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+#: How the OpenMP runtime of numba's parallel loops (GNU libgomp) keeps its workers
+#: between parallel regions: libgomp's default (``""``: spin for a while, then sleep)
+#: unless ``OMP_WAIT_POLICY`` or ``GOMP_SPINCOUNT`` says otherwise. A step runs several
+#: short regions with serial work between them; waking a sleeping worker costs
+#: 80-130 us on this 2-core machine (``benchmarks/bench_regions.py``), so on an idle
+#: machine spinning workers run the speed benchmark's drop 1.4x faster than sleeping
+#: ones (``OMP_WAIT_POLICY=PASSIVE``). On a busy machine spinning workers take the cores
+#: other processes need (two such runs at once took 3x longer than with sleeping
+#: workers): a simulation therefore gives up threads while other processes are busy
+#: (:class:`sphkit.cores.CoreShare`), and ``OMP_WAIT_POLICY=PASSIVE`` is the choice for
+#: many short runs side by side (the test suite sets it). The runtime reads the
+#: variables when it starts, at the first parallel loop.
+WAIT_POLICY = os.environ.get("OMP_WAIT_POLICY", "")
 
 #: Set ``SPHKIT_NO_JIT_CACHE=1`` to compile everything afresh (no disk cache).
 _CACHE_ENABLED = os.environ.get("SPHKIT_NO_JIT_CACHE", "") not in ("1", "true", "yes")
@@ -237,6 +241,45 @@ def njit_parallel(func: F | None = None, **options: Any) -> Any:
 
 
 prange = numba.prange
+
+#: Below this many particles a loop over the particles (no pairs) runs on one thread:
+#: it takes microseconds, and waking the sleeping OpenMP workers for a parallel region
+#: costs 80-130 us on this 2-core machine (``benchmarks/bench_regions.py``), more than
+#: the loop saves. ``SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM`` overrides it.
+PARTICLE_LOOPS_PARALLEL_FROM = int(os.environ.get("SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM", "50000"))
+
+
+class ParticleLoop:
+    """A loop over particles compiled twice, serial and parallel, the version chosen at
+    each call by the length of its first argument (:data:`PARTICLE_LOOPS_PARALLEL_FROM`).
+    Call it from Python; compiled code calls :attr:`parallel` or :attr:`serial`."""
+
+    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
+        self.parallel = njit_parallel(func, **options)
+        serial = types.FunctionType(func.__code__, func.__globals__, func.__name__, func.__defaults__, func.__closure__)
+        serial.__qualname__ = func.__qualname__ + "_serial"
+        serial.__module__ = func.__module__
+        serial.__doc__ = func.__doc__
+        serial_options = {k: v for k, v in options.items() if k != "parallel"}
+        serial_options.setdefault("fastmath", FASTMATH)
+        self.serial = njit(serial, **serial_options)
+        self.py_func = func
+        self.__doc__ = func.__doc__
+        self.__name__ = func.__name__
+
+    def __call__(self, first: Any, *args: Any) -> Any:
+        loop = self.parallel if len(first) >= PARTICLE_LOOPS_PARALLEL_FROM else self.serial
+        return loop(first, *args)
+
+
+def njit_particles(func: F | None = None, **options: Any) -> Any:
+    """Compile a loop over particles (``prange``) as a :class:`ParticleLoop`: on one
+    thread below :data:`PARTICLE_LOOPS_PARALLEL_FROM` particles, in parallel above."""
+
+    def wrap(f: F) -> ParticleLoop:
+        return ParticleLoop(f, options)
+
+    return wrap(func) if func is not None else wrap
 
 #: Below this many particles a neighbour search runs on one thread: starting and
 #: joining a parallel region costs more than it saves, and far more when the cores

@@ -36,6 +36,9 @@ class CompiledKernel:
     gradient_factor
         ``gradient_factor(r, h) -> F`` with ``grad_i W_ij = F * (x_i - x_j)``;
         ``F = sigma / h**(dim+1) * w'(q) / r``, zero at ``r = 0``.
+    value_and_gradient
+        ``value_and_gradient(r, h) -> (W, F)``, the two at once: one test of the
+        support and ``q = r * (1/h)`` once (within an ulp of ``value`` and ``gradient_factor``).
     support_radius_factor
         Support radius in units of ``h``.
     """
@@ -44,6 +47,7 @@ class CompiledKernel:
     dim: int
     value: Any
     gradient_factor: Any
+    value_and_gradient: Any
     support_radius_factor: float
     sigma: float
     _values: Any
@@ -66,9 +70,9 @@ class CompiledKernel:
         dwdq = as_compiled(dwdq)
         sigma = float(kernel.normalisation(dim))
         support = float(kernel.support)
-        value, gradient_factor = _make_scalar(w, dwdq, sigma, dim, support)
+        value, gradient_factor, both = _make_scalar(w, dwdq, sigma, dim, support)
         values, gradients = _make_arrays(value, gradient_factor, dim)
-        return cls(kernel, dim, value, gradient_factor, support, sigma, values, gradients)
+        return cls(kernel, dim, value, gradient_factor, both, support, sigma, values, gradients)
 
     def support_radius(self, h: float) -> float:
         return self.support_radius_factor * h
@@ -88,7 +92,7 @@ class CompiledKernel:
         return out
 
 
-def _make_scalar(w: Any, dwdq: Any, sigma: float, dim: int, support: float) -> tuple[Any, Any]:
+def _make_scalar(w: Any, dwdq: Any, sigma: float, dim: int, support: float) -> tuple[Any, Any, Any]:
     # compare r with support*h (not r/h with support): the neighbour search uses
     # support*h, and fl(support*h)/h can fall below support
 
@@ -104,7 +108,17 @@ def _make_scalar(w: Any, dwdq: Any, sigma: float, dim: int, support: float) -> t
             return 0.0
         return sigma / h ** (dim + 1) * dwdq(r / h) / r
 
-    return value, gradient_factor
+    @njit(inline="always")
+    def value_and_gradient(r: float, h: float) -> tuple[float, float]:
+        if r >= support * h:
+            return 0.0, 0.0
+        q = r * (1.0 / h)  # 1/h is the same for every pair: the compiler takes it out of the loop
+        wv = sigma / h**dim * w(q)
+        if r <= 0.0:
+            return wv, 0.0
+        return wv, sigma / h ** (dim + 1) * dwdq(q) / r
+
+    return value, gradient_factor, value_and_gradient
 
 
 def _make_arrays(value: Any, gradient_factor: Any, dim: int) -> tuple[Any, Any]:

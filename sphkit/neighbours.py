@@ -41,7 +41,7 @@ import numba
 import numpy as np
 
 from sphkit.errors import ConfigError, NumericalError, Problem
-from sphkit.jit import PARALLEL_FROM, njit, njit_parallel, prange
+from sphkit.jit import PARALLEL_FROM, njit, njit_parallel, njit_particles, prange
 
 __all__ = [
     "Box",
@@ -374,7 +374,7 @@ def _minimum_image(dx: Any, length: Any) -> Any:
 _minimum_image_jit = njit(inline="always")(_minimum_image)
 
 
-@njit_parallel
+@njit_particles
 def _bounds(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper corners ``[dim]`` of the bounding box of ``x`` ``[n, dim]``, n > 0.
 
@@ -415,7 +415,7 @@ def _cell_coordinate(xd: float, lower: float, inv_size: float, ncell: int, perio
     return c
 
 
-@njit_parallel
+@njit_particles
 def _bin(
     x: np.ndarray,
     lower: np.ndarray,
@@ -459,7 +459,7 @@ def _counting_sort(cell_of: np.ndarray, ncells: int) -> tuple[np.ndarray, np.nda
     return cell_start, order
 
 
-@njit_parallel
+@njit_particles
 def _gather(x: np.ndarray, cell_of: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions ``[n, dim]`` and cells ``[n]`` in cell order."""
     n, dim = x.shape
@@ -592,7 +592,7 @@ def _pair_pass(dim: int, fill: bool) -> Any:
     return pair_pass
 
 
-@njit_parallel
+@njit_particles
 def _max_displacement2(x: np.ndarray, x_ref: np.ndarray, periodic: np.ndarray, lengths: np.ndarray) -> float:
     """Largest squared displacement ``|x - x_ref|**2`` (minimum image where periodic)."""
     n, dim = x.shape

@@ -18,7 +18,8 @@ from sphkit.components import ForceBoundary, Integrator, Metric, ParticleBoundar
 from sphkit.energy import EnergyMeter, EnergyParts, energy_balance
 from sphkit.errors import SphkitError
 from sphkit.integrate import System, restore_stepper, stepper_state
-from sphkit.jit import PARALLEL_FROM_PAIRS, njit, njit_parallel, prange, threads_for
+from sphkit.cores import CoreShare
+from sphkit.jit import PARALLEL_FROM_PAIRS, njit, njit_parallel, njit_particles, prange, threads_for
 from sphkit.neighbours import Box, NeighbourSearch, spatial_order
 from sphkit.output import atomic_write_bytes
 from sphkit.scene import SceneSetup, StateView
@@ -152,7 +153,12 @@ class Simulation:
             rho_walls = (
                 walls.rho if setup.walls_p is None else np.asarray(parts.eos.density(setup.walls_p + p_b, setup.rho0), float)
             )
-        self.pipeline: Pipeline = assemble(parts, setup.dim, setup.rho0, setup.periods, walls=walls is not None)
+        # with PySPH's time-step criterion the formulation's loop measures the pair signal
+        self.pipeline: Pipeline = assemble(
+            parts, setup.dim, setup.rho0, setup.periods, walls=walls is not None, approach=timestep.uses_pairs
+        )
+        #: PySPH's pair signal from the last evaluation, when the formulation measured it
+        self._approach = math.nan
         self.layout = self.pipeline.layout
         lay = self.layout
         boundary = self.pipeline.boundary
@@ -240,7 +246,9 @@ class Simulation:
         return self._marker_lists
 
     def _evaluate(self, R: np.ndarray, t: float) -> None:
-        self.pipeline.evaluate(self._buffers(R, t))
+        b = self._buffers(R, t)
+        self.pipeline.evaluate(b)
+        self._approach = b.approach
 
     def _post_step(self, steps: int) -> None:
         ran = False
@@ -364,8 +372,8 @@ class Simulation:
         outcome.snapshots.append((0.0, view0))
         outcome.last_good = view0
         outcome.summary["energy_balance"] = self.initial_energy_balance
-        with threads_for(self._listed_pairs(), PARALLEL_FROM_PAIRS):
-            return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint)
+        with threads_for(self._listed_pairs(), PARALLEL_FROM_PAIRS), CoreShare() as cores:
+            return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint, cores)
 
     def resume(
         self,
@@ -381,8 +389,8 @@ class Simulation:
         loop, outcome = self._load_checkpoint(Path(path))
         if checkpoint is not None:
             loop.next_checkpoint = max(loop.next_checkpoint, self.system.t + 1e-300)
-        with threads_for(self._listed_pairs(), PARALLEL_FROM_PAIRS):
-            return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint)
+        with threads_for(self._listed_pairs(), PARALLEL_FROM_PAIRS), CoreShare() as cores:
+            return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint, cores)
 
     def _loop(
         self,
@@ -392,6 +400,7 @@ class Simulation:
         max_wall_time: float | None,
         progress: Callable[[float, int], None] | None,
         checkpoint: Checkpointing | None,
+        cores: CoreShare,
     ) -> RunOutcome:
         wall0 = time.perf_counter() - loop.wall_before
         s = self.system
@@ -401,8 +410,11 @@ class Simulation:
         interval = loop.interval
         while loop.stops:
             target = loop.stops[0]
-            pairs = self._pair_arrays() if self.timestep.uses_pairs else None  # PySPH's criterion
-            dt, criterion = self.timestep.compute(self.P, s.R, self.layout, self.h, self.nu, pairs, loop.steps)
+            # PySPH's criterion: the pair signal of the last evaluation (as PySPH takes it), or a pass
+            pairs = self._pair_arrays() if self.timestep.uses_pairs and not math.isfinite(self._approach) else None
+            dt, criterion = self.timestep.compute(
+                self.P, s.R, self.layout, self.h, self.nu, pairs, loop.steps, approach=self._approach
+            )
             if loop.dt_first is None:
                 loop.dt_first = dt
             if not (dt > 0.0 and math.isfinite(dt)) or dt < self.watchdog.dt_collapse * loop.dt_first:
@@ -412,6 +424,7 @@ class Simulation:
                 dt = remaining
             elif dt > 0.5 * remaining:
                 dt = 0.5 * remaining  # avoid a sliver of a step before the output time
+            cores.check()  # fewer threads while other processes use the cores
             self.stepper.step(dt)
             loop.steps += 1
             steps = loop.steps
@@ -591,7 +604,7 @@ def next_multiple(t: float, interval: float) -> float:
     return nxt if nxt > t else math.nextafter(t, math.inf)
 
 
-@njit_parallel
+@njit_particles
 def _health(P: np.ndarray, ne: int, orho: int) -> tuple[bool, float, float]:
     n = P.shape[0]
     nchunks = max(1, min(n, 64))

@@ -8,6 +8,8 @@ one reads and writes, from the components' declarations.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -25,7 +27,7 @@ from sphkit.components import (
     VelocityFilter,
 )
 from sphkit.context import CompileContext, FormulationContext
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit_parallel, njit_particles, prange
 from sphkit.kernel_eval import as_compiled
 from sphkit.terms import sum_vector_terms
 
@@ -50,6 +52,9 @@ class Buffers:
     W: np.ndarray | None = None
     marker_offsets: np.ndarray | None = None
     marker_indices: np.ndarray | None = None
+    #: PySPH's time-step signal ``max |v_ij . r_ij| / r_ij^2`` of the pairs, when the
+    #: formulation's loop measured it (``FormulationContext.approach``); NaN otherwise.
+    approach: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -84,7 +89,7 @@ def eos_stage(eos: EquationOfState, ctx: CompileContext, reads: Names, writes: N
     pressure, sound_speed = (as_compiled(f) for f in eos.functions(ctx.rho0))
     orho, op, oc = ctx.off("rho"), ctx.off("p"), ctx.off("c")
 
-    @njit_parallel
+    @njit_particles
     def eos_loop(P: np.ndarray) -> None:
         for i in prange(P.shape[0]):
             rho = P[i, orho]
@@ -221,7 +226,7 @@ def stress_stage(visc: StressViscosity, ctx: CompileContext, reads: Names, write
     og, ot, orho = ctx.off("gradv"), ctx.off("tau"), ctx.off("rho")
     nn = dim * dim
 
-    @njit_parallel
+    @njit_particles
     def stress_loop(P: np.ndarray) -> None:
         for i in prange(P.shape[0]):
             stress(P[i, og : og + nn], P[i, orho], P[i, ot : ot + nn])
@@ -236,7 +241,10 @@ def formulation_stage(formulation: Formulation, ctx: FormulationContext, reads: 
     rates = formulation.compile(ctx)
 
     def run(b: Buffers) -> None:
-        rates(b.P, b.R, b.offsets, b.indices, b.kd, b.h)
+        # a pair-once loop built with approach= returns PySPH's time-step signal
+        out = rates(b.P, b.R, b.offsets, b.indices, b.kd, b.h)
+        if ctx.approach is not None and out is not None:
+            b.approach = float(out)
 
     return Stage(f"formulation {formulation.name}", formulation.name, "pairs", reads, writes, run, note=note)
 
@@ -246,7 +254,7 @@ def body_force_stage(g: np.ndarray, ctx: CompileContext, names: str, reads: Name
     dim, is_wall = ctx.dim, ctx.is_wall
     ov = ctx.off("v")
 
-    @njit_parallel
+    @njit_particles
     def body_force(P: np.ndarray, R: np.ndarray) -> None:
         for i in prange(P.shape[0]):
             if is_wall(P, i):
@@ -268,7 +276,7 @@ def fixed_walls_stage(ctx: CompileContext, name: str, reads: Names, writes: Name
     dim, is_wall = ctx.dim, ctx.is_wall
     ox, ov = ctx.off("x"), ctx.off("v")
 
-    @njit_parallel
+    @njit_particles
     def fixed(P: np.ndarray, R: np.ndarray) -> None:
         for i in prange(P.shape[0]):
             if is_wall(P, i):

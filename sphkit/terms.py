@@ -136,3 +136,119 @@ def fluid_pairs_only(term: Any, is_wall: Any) -> Any:
         return term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
 
     return fluid
+
+
+# -- two-sided pair terms: a pair's contributions to both of its ends ---------------------------
+#
+# A loop that visits every pair once (:mod:`sphkit.pairloop`) needs each term seen from
+# ``i`` and from ``j``: ``pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)``
+# returns the term's value for ``i`` (with the kernel value ``wi`` and gradient ``g``
+# the formulation passes for ``i``) followed by its value for ``j`` (``wj``, ``hg``),
+# exactly ``term(j, i, P, -rx, -ry, -rz, r, h, wj, hx, hy, hz)``. A component may
+# compile its own two-sided form, sharing the arithmetic of the two ends; otherwise
+# :func:`both_ends_vector` / :func:`both_ends_scalar` call the one-sided term twice.
+
+
+def both_ends_vector(term: Any) -> Any:
+    """The two-sided form of a one-sided vector pair term (the term called from both ends)."""
+    term = as_compiled(term)
+
+    @njit(inline="always")
+    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+        ax, ay, az = term(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz)
+        bx, by, bz = term(j, i, P, -rx, -ry, -rz, r, h, wj, hx, hy, hz)
+        return ax, ay, az, bx, by, bz
+
+    return pair
+
+
+def both_ends_scalar(term: Any) -> Any:
+    """The two-sided form of a one-sided scalar pair term."""
+    term = as_compiled(term)
+
+    @njit(inline="always")
+    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+        return term(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz), term(j, i, P, -rx, -ry, -rz, r, h, wj, hx, hy, hz)
+
+    return pair
+
+
+@njit(inline="always")
+def no_vector_pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    return -0.0, -0.0, -0.0, -0.0, -0.0, -0.0
+
+
+@njit(inline="always")
+def no_scalar_pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    return -0.0, -0.0
+
+
+def sum_vector_pairs(pairs: Sequence[Any]) -> Any:
+    """One two-sided vector term: the sum of ``pairs``, or the no-op."""
+    if not pairs:
+        return no_vector_pair
+    total = as_compiled(pairs[0])
+    for nxt in pairs[1:]:
+        total = _add_vector_pairs(total, as_compiled(nxt))
+    return total
+
+
+def sum_scalar_pairs(pairs: Sequence[Any]) -> Any:
+    """One two-sided scalar term: the sum of ``pairs``, or the no-op."""
+    if not pairs:
+        return no_scalar_pair
+    total = as_compiled(pairs[0])
+    for nxt in pairs[1:]:
+        total = _add_scalar_pairs(total, as_compiled(nxt))
+    return total
+
+
+def _add_vector_pairs(a: Any, b: Any) -> Any:
+    @njit(inline="always")
+    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+        a0, a1, a2, a3, a4, a5 = a(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
+        b0, b1, b2, b3, b4, b5 = b(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
+        return a0 + b0, a1 + b1, a2 + b2, a3 + b3, a4 + b4, a5 + b5
+
+    return pair
+
+
+def _add_scalar_pairs(a: Any, b: Any) -> Any:
+    @njit(inline="always")
+    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+        a0, a1 = a(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
+        b0, b1 = b(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
+        return a0 + b0, a1 + b1
+
+    return pair
+
+
+def fluid_pairs_only_both(pair: Any, is_wall: Any) -> Any:
+    """A two-sided vector term on fluid-fluid pairs, the no-op on any pair with a wall particle."""
+
+    @njit(inline="always")
+    def fluid(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+        if is_wall(P, i) or is_wall(P, j):
+            return -0.0, -0.0, -0.0, -0.0, -0.0, -0.0
+        return pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
+
+    return fluid
+
+
+def both_ends_stress(stress: Any) -> Any:
+    """The two-sided form of a stress term ``(ci tau_i + cj tau_j) . g``:
+    ``(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz)`` gives the term for ``i``
+    and ``stress(j, i, P, di, dj, hx, hy, hz)`` for ``j``."""
+
+    @njit(inline="always")
+    def pair(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz):  # type: ignore[no-untyped-def]
+        ax, ay, az = stress(i, j, P, ci, cj, gx, gy, gz)
+        bx, by, bz = stress(j, i, P, di, dj, hx, hy, hz)
+        return ax, ay, az, bx, by, bz
+
+    return pair
+
+
+@njit(inline="always")
+def no_stress_pair(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    return -0.0, -0.0, -0.0, -0.0, -0.0, -0.0

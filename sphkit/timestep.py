@@ -18,18 +18,23 @@ support instead, with the reference sound speed ``c0`` and no particle speed,
 
 (pairs with ``r_ij^2 > 1e-12``; set ``force_factor = cfl`` for PySPH's force limit) and,
 with ``ramp_steps = N`` (PySPH's ``n_damp``, 50 in its examples), scales the first
-``N`` steps ``k = 0, 1, ...`` by ``(sin(pi (k + 1)/N - pi/2) + 1)/2``. It costs one pass
-over the pairs per step.
+``N`` steps ``k = 0, 1, ...`` by ``(sin(pi (k + 1)/N - pi/2) + 1)/2``. As in PySPH, the
+pair signal is that of the last rate evaluation (the midpoint of the previous step with
+the midpoint rule), measured in the formulation's pair loop when it is built with
+:func:`sphkit.pairloop.pairwise_loop` (the built-ins); for other formulations a pass
+over the pairs measures it at the step's start.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit_parallel, njit_particles, prange
 from sphkit.state import Layout
 
 
@@ -63,16 +68,22 @@ class TimestepControl:
         nu: float | None,
         pairs: tuple[np.ndarray, np.ndarray] | None = None,
         step: int = 0,
+        approach: float = math.nan,
     ) -> tuple[float, str]:
         """Return ``(dt, criterion)`` for the state ``P`` with rates ``R``, before step
-        number ``step`` (from 0); ``pairs = (offsets, indices)`` when :attr:`uses_pairs`."""
+        number ``step`` (from 0). For PySPH's criterion (:attr:`uses_pairs`), ``approach``
+        is ``max |v_ij . r_ij| / r_ij^2`` over the pairs if the last rate evaluation
+        measured it (as PySPH does, in its momentum equation), else ``pairs = (offsets,
+        indices)`` gives the pairs to measure it on at ``P``."""
         if self.mode == "fixed":
             assert self.dt is not None
             return float(self.dt), "fixed"
         signal, amax = _maxima(P, R, layout.dim, layout.offset("v"), layout.offset("c"))
-        if self.signal == "pysph":
+        if self.signal == "pysph" and math.isfinite(approach):
+            signal = self.c0 + h * approach
+        elif self.signal == "pysph":
             if pairs is None:
-                raise ValueError("PySPH's time-step criterion needs the neighbour list")
+                raise ValueError("PySPH's time-step criterion needs the neighbour list or the measured pair signal")
             signal = _pair_signal(P, pairs[0], pairs[1], layout.dim, layout.offset("x"), layout.offset("v"), h, self.support * h, self.c0)
         elif self.signal != "sound_and_speed":
             raise ValueError(f"unknown time-step signal {self.signal!r}: 'sound_and_speed' or 'pysph'")
@@ -91,32 +102,50 @@ class TimestepControl:
         return dt, name
 
 
-@njit_parallel
 def _pair_signal(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, dim: int, ox: int, ov: int, h: float, radius: float, c0: float) -> float:
     """``max_ij (c0 + h |v_ij . r_ij| / r_ij^2)`` over the listed pairs closer than ``radius``."""
-    n = P.shape[0]
-    nchunks = max(1, min(n, 64))
-    out = np.zeros(nchunks)
-    for c in prange(nchunks):
-        best = 0.0
-        for i in range(c * n // nchunks, (c + 1) * n // nchunks):
-            for k in range(offsets[i], offsets[i + 1]):
-                j = indices[k]
-                r2 = 0.0
-                vr = 0.0
-                for d in range(dim):
-                    dx = P[i, ox + d] - P[j, ox + d]
-                    r2 += dx * dx
-                    vr += (P[i, ov + d] - P[j, ov + d]) * dx
-                if r2 > 1e-12 and r2 < radius * radius:
-                    s = abs(h * vr / r2) + c0
-                    if s > best:
-                        best = s
-        out[c] = best
-    return out.max()
+    return float(_pair_signal_loop(dim, ox, ov)(P, offsets, indices, h, radius * radius, c0))
 
 
-@njit_parallel
+@functools.cache
+def _pair_signal_loop(dim: int, ox: int, ov: int) -> Any:
+    """The compiled pass of :func:`_pair_signal` for one dimension and layout (the sums
+    over the dimensions unrolled). Each unordered pair is visited once (``j > i``: the
+    signal is symmetric) and compared by ``|v_ij . r_ij| > m r_ij^2`` with the largest
+    ratio ``m`` so far, so that only a new maximum costs a division."""
+
+    @njit_parallel
+    def pair_signal(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float, r2max: float, c0: float) -> float:
+        n = P.shape[0]
+        nchunks = max(1, min(n, 64))
+        out = np.zeros(nchunks)
+        for c in prange(nchunks):
+            best = 0.0  # max |v_ij . r_ij| / r_ij^2 in this chunk
+            for i in range(c * n // nchunks, (c + 1) * n // nchunks):
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = indices[k]
+                    if j <= i:
+                        continue
+                    dx = P[i, ox] - P[j, ox]
+                    r2 = dx * dx
+                    vr = (P[i, ov] - P[j, ov]) * dx
+                    if dim > 1:
+                        dy = P[i, ox + 1] - P[j, ox + 1]
+                        r2 += dy * dy
+                        vr += (P[i, ov + 1] - P[j, ov + 1]) * dy
+                    if dim > 2:
+                        dz = P[i, ox + 2] - P[j, ox + 2]
+                        r2 += dz * dz
+                        vr += (P[i, ov + 2] - P[j, ov + 2]) * dz
+                    if r2 > 1e-12 and r2 < r2max and abs(vr) > best * r2:
+                        best = abs(vr) / r2
+            out[c] = best
+        return c0 + h * out.max()
+
+    return pair_signal
+
+
+@njit_particles
 def _maxima(P: np.ndarray, R: np.ndarray, dim: int, ov: int, oc: int) -> tuple[float, float]:
     """``max_i (c_i + |v_i|)`` and ``max_i |a_i|`` (the acceleration in ``R``'s ``v`` columns)."""
     n = P.shape[0]

@@ -1,5 +1,10 @@
 import os
 
+# The suite runs two processes on two cores (pytest -n 2), each with short runs side by
+# side: sleeping OpenMP workers suit that best (see sphkit.jit.WAIT_POLICY). Set before
+# numba starts its threads; subprocesses the tests start inherit it.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 import pytest
 from hypothesis import HealthCheck, settings
 

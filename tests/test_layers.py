@@ -19,10 +19,10 @@ PACKAGE = ROOT / "sphkit"
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     # what plugins implement and every module leans on; file formats and the JIT switch are leaves
     ("contracts", ("sphkit", "sphkit.errors", "sphkit.hookspecs", "sphkit.registry", "sphkit.components",
-                   "sphkit.jit", "sphkit.integrate", "sphkit.output")),
+                   "sphkit.jit", "sphkit.cores", "sphkit.integrate", "sphkit.output")),
     # compiled building blocks
     ("numerics", ("sphkit.neighbours", "sphkit.geometry", "sphkit.kernel_eval", "sphkit.chain", "sphkit.state",
-                  "sphkit.timestep", "sphkit.terms", "sphkit.context")),
+                  "sphkit.timestep", "sphkit.terms", "sphkit.context", "sphkit.pairloop")),
     # a scheme becomes a time loop
     ("engine", ("sphkit.assembly", "sphkit.stages", "sphkit.energy", "sphkit.simulation", "sphkit.scene")),
     # study files: schema, variants, sweeps, cases, checks

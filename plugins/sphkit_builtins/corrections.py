@@ -275,6 +275,24 @@ class XSPH(VelocityFilter):
 
         return delta
 
+    def compile_both(self, ctx):
+        """Both ends of a pair at once (one division by the mean density, shared)."""
+        eps = float(self.params.eps)
+        dim = ctx.dim
+        ov, om, orho = ctx.off("v"), ctx.off("m"), ctx.off("rho")
+
+        def delta(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):
+            # the same expression as Monaghan's viscosity, so that a scheme with both divides once
+            f = eps * (1.0 / (0.5 * (P[i, orho] + P[j, orho])))
+            fi = f * P[j, om] * wi
+            fj = f * P[i, om] * wj
+            dx = P[j, ov] - P[i, ov]
+            dy = P[j, ov + 1] - P[i, ov + 1] if dim > 1 else 0.0
+            dz = P[j, ov + 2] - P[i, ov + 2] if dim > 2 else 0.0
+            return fi * dx, fi * dy, fi * dz, -fj * dx, -fj * dy, -fj * dz
+
+        return delta
+
 
 
 

@@ -27,7 +27,8 @@ from pydantic import Field
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import FieldSpec, Fields, Formulation, rate
 from sphkit.context import FormulationContext
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit
+from sphkit.pairloop import pairwise_loop
 
 
 class SymmetricParams(ParamsModel):
@@ -140,8 +141,8 @@ class Symmetric(Formulation):
         p = self.params
         dim = ctx.dim
         both, separation, cut = ctx.chain.pair_both, ctx.separation, ctx.cut
-        momentum_term, stress_term = ctx.momentum_term, ctx.stress_term
-        continuity_term, advection_term = ctx.continuity_term, ctx.advection_term
+        momentum_pair, stress_pair = ctx.momentum_pair, ctx.stress_pair
+        continuity_pair, advection_pair = ctx.continuity_pair, ctx.advection_pair
         as_written = p.corrected_pairing == "as_written"
         at_i = p.corrected_pairing == "evaluation_point"
         by_volume = p.continuity_weights == "volume"
@@ -153,79 +154,83 @@ class Symmetric(Formulation):
 
         opr, ovol = ctx.off("p_over_rho2"), ctx.off("volume")
 
-        @njit_parallel
-        def rates(P, R, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
-            n = P.shape[0]
-            # p/rho^2 and m/rho of every particle once, not once per pair (the same arithmetic)
-            for i in prange(n):
-                P[i, opr] = P[i, op] / (P[i, orho] * P[i, orho])
-                P[i, ovol] = P[i, om] / P[i, orho]
-            for i in prange(n):
-                rho_i = P[i, orho]
-                pi = P[i, opr]
-                dd = 0.0
-                fx = -0.0
-                fy = -0.0
-                fz = -0.0
-                ax = 0.0
-                ay = 0.0
-                az = 0.0
-                drho = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    rx, ry, rz, r = separation(P, i, j)
-                    if r >= cut * h:
-                        continue  # in the neighbour list's skin
-                    w, gx, gy, gz, _wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
-                    if at_i:
-                        cx, cy, cz = gx, gy, gz
-                    elif as_written:
-                        cx, cy, cz = -hx, -hy, -hz
-                    else:
-                        cx, cy, cz = 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
-                    mj = P[j, om]
-                    rho_j = P[j, orho]
-                    if squared:
-                        coef = mj * (pi + P[j, opr])
-                    else:
-                        coef = mj * (P[i, op] + P[j, op]) / (rho_i * rho_j)
-                    ax -= coef * cx
-                    ay -= coef * cy
-                    az -= coef * cz
-                    vx, vy, vz = momentum_term(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz)
-                    ax += vx
-                    ay += vy
-                    az += vz
-                    sx, sy, sz = stress_term(i, j, P, mj / (rho_i * rho_i), mj / (rho_j * rho_j), cx, cy, cz)
-                    ax += sx
-                    ay += sy
-                    az += sz
-                    if continuity_at_i:
-                        ux, uy, uz = gx, gy, gz
-                    else:
-                        ux, uy, uz = cx, cy, cz
-                    du = (P[i, ou] - P[j, ou]) * ux
-                    if dim > 1:
-                        du += (P[i, ou + 1] - P[j, ou + 1]) * uy
-                    if dim > 2:
-                        du += (P[i, ou + 2] - P[j, ou + 2]) * uz
-                    drho += (P[j, ovol] if by_volume else mj) * du
-                    dd += continuity_term(i, j, P, rx, ry, rz, r, h, w, ux, uy, uz)
-                    ex, ey, ez = advection_term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
-                    fx += ex
-                    fy += ey
-                    fz += ez
-                R[i, ov] = ax
-                if dim > 1:
-                    R[i, ov + 1] = ay
-                if dim > 2:
-                    R[i, ov + 2] = az
-                R[i, orho] = (rho_i * drho if by_volume else drho) + dd
-                R[i, ox] = P[i, oadv] + fx
-                if dim > 1:
-                    R[i, ox + 1] = P[i, oadv + 1] + fy
-                if dim > 2:
-                    R[i, ox + 2] = P[i, oadv + 2] + fz
+        @njit(inline="always")
+        def add_end(sums_of, row, ax, ay, az, d, dd, fx, fy, fz):  # type: ignore[no-untyped-def]
+            # one end's sums, row `row` of `sums_of`: dv/dt, the weighted continuity sum, the continuity terms, dx/dt
+            sums_of[row, 0] += ax
+            sums_of[row, dim] += d
+            sums_of[row, dim + 1] += dd
+            sums_of[row, dim + 2] += fx
+            if dim > 1:
+                sums_of[row, 1] += ay
+                sums_of[row, dim + 3] += fy
+            if dim > 2:
+                sums_of[row, 2] += az
+                sums_of[row, dim + 4] += fz
+
+        @njit(inline="always")
+        def body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj):  # type: ignore[no-untyped-def]
+            w, gx, gy, gz, wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
+            # the momentum equation's pair gradient seen from i (c) and from j (e)
+            if at_i:
+                cx, cy, cz = gx, gy, gz
+                ex, ey, ez = hx, hy, hz
+            elif as_written:
+                cx, cy, cz = -hx, -hy, -hz
+                ex, ey, ez = -gx, -gy, -gz
+            else:
+                cx, cy, cz = 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
+                ex, ey, ez = -cx, -cy, -cz
+            mi = P[i, om]
+            mj = P[j, om]
+            rho_i = P[i, orho]
+            rho_j = P[j, orho]
+            if squared:
+                pij = P[i, opr] + P[j, opr]
+            else:
+                pij = (P[i, op] + P[j, op]) / (rho_i * rho_j)
+            vix, viy, viz, vjx, vjy, vjz = momentum_pair(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz, wj, ex, ey, ez)
+            six, siy, siz, sjx, sjy, sjz = stress_pair(
+                i, j, P, mj / (rho_i * rho_i), mj / (rho_j * rho_j), cx, cy, cz,
+                mi / (rho_j * rho_j), mi / (rho_i * rho_i), ex, ey, ez,
+            )
+            # the continuity equation's gradient seen from i (u) and from j (q)
+            if continuity_at_i:
+                ux, uy, uz = gx, gy, gz
+                qx, qy, qz = hx, hy, hz
+            else:
+                ux, uy, uz = cx, cy, cz
+                qx, qy, qz = ex, ey, ez
+            dux = P[i, ou] - P[j, ou]
+            duy = P[i, ou + 1] - P[j, ou + 1] if dim > 1 else 0.0
+            duz = P[i, ou + 2] - P[j, ou + 2] if dim > 2 else 0.0
+            di = dux * ux + duy * uy + duz * uz
+            dj = -(dux * qx + duy * qy + duz * qz)
+            if by_volume:
+                di *= P[j, ovol]
+                dj *= P[i, ovol]
+            else:
+                di *= mj
+                dj *= mi
+            ddi, ddj = continuity_pair(i, j, P, rx, ry, rz, r, h, w, ux, uy, uz, wj, qx, qy, qz)
+            fix, fiy, fiz, fjx, fjy, fjz = advection_pair(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz, wj, hx, hy, hz)
+            add_end(S, i, -mj * pij * cx + vix + six, -mj * pij * cy + viy + siy, -mj * pij * cz + viz + siz, di, ddi, fix, fiy, fiz)
+            add_end(T, tj, -mi * pij * ex + vjx + sjx, -mi * pij * ey + vjy + sjy, -mi * pij * ez + vjz + sjz, dj, ddj, fjx, fjy, fjz)
+
+        @njit(inline="always")
+        def prepare(P, i):  # type: ignore[no-untyped-def]
+            # p/rho^2 and m/rho of every particle once, not once per pair
+            P[i, opr] = P[i, op] / (P[i, orho] * P[i, orho])
+            P[i, ovol] = P[i, om] / P[i, orho]
+
+        @njit(inline="always")
+        def finish(P, R, kd, i, s, work):  # type: ignore[no-untyped-def]
+            for a in range(dim):
+                R[i, ov + a] = s[a]
+                R[i, ox + a] = P[i, oadv + a] + s[dim + 2 + a]
+            R[i, orho] = (P[i, orho] * s[dim] if by_volume else s[dim]) + s[dim + 1]
+
+        rates = pairwise_loop(body, 2 * dim + 2, finish, separation, cut, prepare, approach=ctx.approach)
 
         return rates
 
@@ -290,71 +295,67 @@ class StressDivergence(Formulation):
     def compile(self, ctx: FormulationContext):  # type: ignore[no-untyped-def]
         dim = ctx.dim
         both, separation, cut = ctx.chain.pair_both, ctx.separation, ctx.cut
-        momentum_term, stress_term = ctx.momentum_term, ctx.stress_term
-        continuity_term, advection_term = ctx.continuity_term, ctx.advection_term
+        momentum_pair, stress_pair = ctx.momentum_pair, ctx.stress_pair
+        continuity_pair, advection_pair = ctx.continuity_pair, ctx.advection_pair
         ox, ov, orho, om, op = ctx.off("x"), ctx.off("v"), ctx.off("rho"), ctx.off("m"), ctx.off("p")
         og = ctx.off("gradv")
         oadv = ctx.off("vstar")
 
         ovol = ctx.off("volume")
 
-        @njit_parallel
-        def rates(P, R, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
-            n = P.shape[0]
-            # the volume m/rho of every particle once, not once per pair (the same arithmetic)
-            for i in prange(n):
-                P[i, ovol] = P[i, om] / P[i, orho]
-            for i in prange(n):
-                rho_i = P[i, orho]
-                dd = 0.0
-                fx = -0.0
-                fy = -0.0
-                fz = -0.0
-                ax = 0.0
-                ay = 0.0
-                az = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    rx, ry, rz, r = separation(P, i, j)
-                    if r >= cut * h:
-                        continue  # in the neighbour list's skin
-                    w, gx, gy, gz, _wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
-                    vj = P[j, ovol]
-                    pj = P[j, op]
-                    # -(V_j/rho_i) sigma_j G_ji with sigma_j = -p_j I + tau_j
-                    tx, ty, tz = stress_term(i, j, P, 0.0, 1.0, hx, hy, hz)
-                    sx = -pj * hx + tx
-                    sy = -pj * hy + ty
-                    sz = -pj * hz + tz
-                    f = -vj / rho_i
-                    ax += f * sx
-                    ay += f * sy
-                    az += f * sz
-                    dd += continuity_term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
-                    ex, ey, ez = advection_term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
-                    fx += ex
-                    fy += ey
-                    fz += ez
-                    vx, vy, vz = momentum_term(
-                        i, j, P, rx, ry, rz, r, h, w, 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
-                    )
-                    ax += vx
-                    ay += vy
-                    az += vz
-                div = 0.0
-                for a in range(dim):
-                    div += P[i, og + a * dim + a]
-                R[i, ov] = ax
-                if dim > 1:
-                    R[i, ov + 1] = ay
-                if dim > 2:
-                    R[i, ov + 2] = az
-                R[i, orho] = -rho_i * div + dd
-                R[i, ox] = P[i, oadv] + fx
-                if dim > 1:
-                    R[i, ox + 1] = P[i, oadv + 1] + fy
-                if dim > 2:
-                    R[i, ox + 2] = P[i, oadv + 2] + fz
+        @njit(inline="always")
+        def add_end(sums_of, row, ax, ay, az, dd, fx, fy, fz):  # type: ignore[no-untyped-def]
+            # one end's sums, row `row` of `sums_of`: dv/dt, the continuity terms, dx/dt
+            sums_of[row, 0] += ax
+            sums_of[row, dim] += dd
+            sums_of[row, dim + 1] += fx
+            if dim > 1:
+                sums_of[row, 1] += ay
+                sums_of[row, dim + 2] += fy
+            if dim > 2:
+                sums_of[row, 2] += az
+                sums_of[row, dim + 3] += fz
+
+        @njit(inline="always")
+        def body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj):  # type: ignore[no-untyped-def]
+            w, gx, gy, gz, wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
+            # i: -(V_j/rho_i) sigma_j G_ji; j: -(V_i/rho_j) sigma_i G_ij, with sigma = -p I + tau
+            tix, tiy, tiz, tjx, tjy, tjz = stress_pair(i, j, P, 0.0, 1.0, hx, hy, hz, 0.0, 1.0, gx, gy, gz)
+            pi = P[i, op]
+            pj = P[j, op]
+            fi = -P[j, ovol] / P[i, orho]
+            fj = -P[i, ovol] / P[j, orho]
+            cx, cy, cz = 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
+            vix, viy, viz, vjx, vjy, vjz = momentum_pair(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz, wj, -cx, -cy, -cz)
+            ddi, ddj = continuity_pair(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz, wj, hx, hy, hz)
+            eix, eiy, eiz, ejx, ejy, ejz = advection_pair(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz, wj, hx, hy, hz)
+            add_end(
+                S, i,
+                fi * (-pj * hx + tix) + vix, fi * (-pj * hy + tiy) + viy, fi * (-pj * hz + tiz) + viz,
+                ddi, eix, eiy, eiz,
+            )
+            add_end(
+                T, tj,
+                fj * (-pi * gx + tjx) + vjx, fj * (-pi * gy + tjy) + vjy, fj * (-pi * gz + tjz) + vjz,
+                ddj, ejx, ejy, ejz,
+            )
+
+        @njit(inline="always")
+        def prepare(P, i):  # type: ignore[no-untyped-def]
+            # the volume m/rho of every particle once, not once per pair
+            P[i, ovol] = P[i, om] / P[i, orho]
+
+        @njit(inline="always")
+        def finish(P, R, kd, i, s, work):  # type: ignore[no-untyped-def]
+            div = 0.0
+            for a in range(dim):
+                div += P[i, og + a * dim + a]
+            for a in range(dim):
+                R[i, ov + a] = s[a]
+                R[i, ox + a] = P[i, oadv + a] + s[dim + 1 + a]
+            R[i, orho] = -P[i, orho] * div + s[dim]
+
+        rates = pairwise_loop(body, 2 * dim + 1, finish, separation, cut, prepare, approach=ctx.approach)
 
         return rates
 

@@ -16,7 +16,7 @@ from sphkit.integrate import (
     copy_evolved,
     filter_correction,
 )
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit_parallel, njit_particles, prange
 
 
 class PredictorCorrector(Integrator):
@@ -85,7 +85,7 @@ class _PredictorCorrectorStepper:
         s.state_changed()
 
 
-@njit_parallel
+@njit_particles
 def _half_step(P, y0, R, delta, half, dim, ne):
     """Half a step from ``y0``: positions with the velocity (plus the filter's
     ``delta``), the other evolved fields with the rates ``R`` (the predictor of
@@ -97,7 +97,7 @@ def _half_step(P, y0, R, delta, half, dim, ne):
             P[i, c] = y0[i, c] + half * R[i, c]
 
 
-@njit_parallel
+@njit_particles
 def _pc_final(P, y0, R, delta, dt, dim, ne):
     for i in prange(P.shape[0]):
         for a in range(dim):
@@ -190,7 +190,7 @@ class _SymplecticStepper:
         s.state_changed()
 
 
-@njit_parallel
+@njit_particles
 def _sym_correct(P, y0, R, delta, dt, dim, ne):
     for i in prange(P.shape[0]):
         for a in range(dim):

@@ -150,6 +150,40 @@ class MonaghanArtificial(PairViscosity):
 
         return accel
 
+    def compile_pair_both(self, ctx):
+        """Both ends of a pair at once: ``Pi_ij`` is symmetric, so it is computed once
+        and weighted by ``m_j`` for ``i`` and by ``m_i`` for ``j``."""
+        p = self.params
+        alpha = DEFAULT_ALPHA if p.alpha is None else float(p.alpha)
+        beta, eta = float(p.beta), float(p.eta)
+        every_pair = p.pairs == "all"
+        by_nu = p.nu is not None
+        nu_coef = 2.0 * (ctx.dim + 2) * float(p.nu or 0.0)
+        dim = ctx.dim
+        ov, om, orho, oc = ctx.off("v"), ctx.off("m"), ctx.off("rho"), ctx.off("c")
+
+        def accel(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):
+            vr = (P[i, ov] - P[j, ov]) * rx
+            if dim > 1:
+                vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
+            if dim > 2:
+                vr += (P[i, ov + 2] - P[j, ov + 2]) * rz
+            if vr >= 0.0 and not every_pair:
+                return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            # the same expression as XSPH's, so that a scheme with both divides once
+            inv_rhobar = 1.0 / (0.5 * (P[i, orho] + P[j, orho]))
+            if by_nu:
+                f = nu_coef * vr * inv_rhobar / (r * r + eta * h * h)
+            else:
+                mu = h * vr / (r * r + eta * h * h)
+                cbar = 0.5 * (P[i, oc] + P[j, oc])
+                f = -(-alpha * cbar * mu + beta * mu * mu) * inv_rhobar
+            fi = P[j, om] * f
+            fj = P[i, om] * f
+            return fi * gx, fi * gy, fi * gz, fj * hx, fj * hy, fj * hz
+
+        return accel
+
     def kinematic_viscosity(self, rho0: float) -> float | None:
         return self.params.nu
 

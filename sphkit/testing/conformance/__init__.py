@@ -123,6 +123,7 @@ from sphkit.testing.conformance.formulation import formulation_behaviour
 from sphkit.testing.conformance.integrator import integrator_behaviour
 from sphkit.testing.conformance.kernel import kernel_behaviour
 from sphkit.testing.conformance.metric import metric_behaviour
+from sphkit.testing.conformance.pairs import pair_terms_behaviour
 from sphkit.testing.conformance.scene import scene_behaviour
 from sphkit.testing.conformance.structure import structure
 from sphkit.testing.conformance.viscosity import viscosity_behaviour
@@ -139,11 +140,19 @@ __all__ = [
     "parametrize",
 ]
 
+def _in_turn(*checks: Callable[[Context, Any, int | None], None]) -> Callable[[Context, Any, int | None], None]:
+    def run(ctx: Context, component: Any, example: int | None) -> None:
+        for check_ in checks:
+            check_(ctx, component, example)
+
+    return run
+
+
 _BEHAVIOUR: dict[str, Callable[[Context, Any, int | None], None]] = {
     "kernel": kernel_behaviour,
     "eos": eos_behaviour,
-    "correction": correction_behaviour,
-    "viscosity": viscosity_behaviour,
+    "correction": _in_turn(correction_behaviour, pair_terms_behaviour),
+    "viscosity": _in_turn(viscosity_behaviour, pair_terms_behaviour),
     "formulation": formulation_behaviour,
     "integrator": integrator_behaviour,
     "scene": scene_behaviour,

@@ -1,0 +1,173 @@
+"""A loop that visits every pair of neighbours once and adds to both ends.
+
+A formulation written as a gather loop (for each particle, for each neighbour) evaluates
+every pair twice: the separation, the kernel (corrected: from both sides) and every
+pair term. :func:`pairwise_loop` builds the loop that evaluates each unordered pair
+``i <= j`` once and adds its contributions to the sums of ``i`` and of ``j``. On the
+elliptical drop of the speed benchmark this halves the cost of a rate evaluation (see
+docs/benchmarks.md); results differ from the gather loop's by the order of the sums
+(round-off).
+
+Threads. The particles are split into ``CHUNKS`` contiguous ranges, one per thread. A
+pair whose two ends are in the chunk being worked on is added to the shared sums
+directly (no other thread writes there); the end of a pair that lies in a later chunk
+goes to the chunk's own spill buffer, added in the final pass. Particles are in spatial
+order (``sphkit.neighbours.spatial_order``), so few pairs cross chunks: one thread
+pays nothing, two threads pay a spill buffer of the upper half of the rows.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+
+from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
+
+#: Chunks of particles the pair loop splits the work into: the most threads numba may run.
+CHUNKS = max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def pairwise_loop(
+    body: Any,
+    width: int,
+    finish: Any,
+    separation: Any,
+    cut: float,
+    prepare: Any = None,
+    scratch: int = 0,
+    approach: tuple[int, int] | None = None,
+) -> Any:
+    """Compile ``rates(P, R, offsets, indices, kd, h) -> float`` that visits every listed
+    pair ``i <= j`` closer than ``cut * h`` once.
+
+    Parameters
+    ----------
+    body
+        ``body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj)`` adds the pair's contributions
+        to the sums of ``i`` into ``S[i, :width]`` and those of ``j`` into
+        ``T[tj, :width]``, with ``(rx, ry, rz) = x_i - x_j``. For the particle itself
+        (``j == i``, ``r = 0``) ``T[tj]`` is scratch, discarded. (Rows are passed as
+        array and index, not as views: a view per pair costs a reference count.)
+    width
+        Number of sums per particle.
+    finish
+        ``finish(P, R, kd, i, s, work)``: write row ``i`` of the rates (or whatever the
+        loop's second argument is) from its sums ``s`` (a float array of ``width``);
+        ``work`` is a scratch float array of ``scratch`` elements.
+    separation
+        The scheme's ``separation(P, i, j) -> (rx, ry, rz, r)``.
+    cut
+        Support radius in units of ``h``; listed pairs farther apart are in the skin.
+    prepare
+        Optional ``prepare(P, i)`` run for every particle before the pairs (per-particle
+        quantities the pairs read, such as ``p / rho^2``).
+    scratch
+        Size of ``finish``'s scratch array.
+    approach
+        ``(column of the velocity, dimension)``: then ``rates`` also returns the largest
+        ``|v_ij . r_ij| / r_ij^2`` over the pairs (PySPH's time-step signal, see
+        :mod:`sphkit.timestep`), at no extra pass over the pairs; without, it returns 0.
+    """
+    chunks = CHUNKS
+    has_prepare = prepare is not None
+    prep = prepare if has_prepare else _nothing
+    # the per-particle passes before and after the pairs run on one thread below this
+    # (a parallel region costs more to start than they take, see sphkit.jit)
+    parallel_from = PARTICLE_LOOPS_PARALLEL_FROM
+    work_size = max(1, int(scratch))
+    observe = approach is not None
+    ov, dim = (int(a) for a in approach) if approach is not None else (0, 1)
+
+    @njit(inline="always")
+    def v_dot_r(P, i, j, rx, ry, rz):  # type: ignore[no-untyped-def]
+        vr = (P[i, ov] - P[j, ov]) * rx
+        if dim > 1:
+            vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
+        if dim > 2:
+            vr += (P[i, ov + 2] - P[j, ov + 2]) * rz
+        return vr
+
+    @njit_parallel
+    def rates(P, R, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
+        n = P.shape[0]
+        if has_prepare:
+            if n >= parallel_from:
+                for i in prange(n):
+                    prep(P, i)
+            else:
+                for i in range(n):
+                    prep(P, i)
+        sums = np.empty((n, width))
+        spill = np.empty((chunks - 1, n, width))
+        scratch = np.empty((chunks, width))
+        fastest = np.zeros(chunks)
+        for t in prange(chunks):
+            lo = t * n // chunks
+            hi = (t + 1) * n // chunks
+            own_spill = spill[t] if t < chunks - 1 else sums
+            for i in range(lo, hi):
+                for c in range(width):
+                    sums[i, c] = 0.0
+            if t < chunks - 1:
+                for i in range(hi, n):
+                    for c in range(width):
+                        spill[t, i, c] = 0.0
+            best = 0.0
+            for i in range(lo, hi):
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = indices[k]
+                    if j < i:
+                        continue
+                    rx, ry, rz, r = separation(P, i, j)
+                    if r >= cut * h:
+                        continue  # in the neighbour list's skin
+                    if observe and j != i:
+                        vr = v_dot_r(P, i, j, rx, ry, rz)
+                        r2 = r * r
+                        if abs(vr) > best * r2 and r2 > 1e-12:
+                            best = abs(vr) / r2
+                    # where j's share goes: scratch for the particle itself, the shared sums
+                    # within the chunk, the chunk's spill beyond it (one call: body inlines once)
+                    # (rows as int64 on every branch: the loop index may be unsigned, and numba
+                    # unifies signed and unsigned integers to a float)
+                    if j == i:
+                        dest_of_j = scratch
+                        row_of_j = np.int64(t)
+                    elif j < hi:
+                        dest_of_j = sums
+                        row_of_j = np.int64(j)
+                    else:
+                        dest_of_j = own_spill
+                        row_of_j = np.int64(j)
+                    body(P, kd, i, j, rx, ry, rz, r, h, sums, dest_of_j, row_of_j)
+            fastest[t] = best
+        if n >= parallel_from:
+            blocks = 64
+            for b in prange(blocks):
+                work = np.empty(work_size)
+                for i in range(b * n // blocks, (b + 1) * n // blocks):
+                    _gather_sums(P, R, kd, i, sums, spill, chunks, n, width, finish, work)
+        else:
+            work = np.empty(work_size)
+            for i in range(n):
+                _gather_sums(P, R, kd, i, sums, spill, chunks, n, width, finish, work)
+        return fastest.max()
+
+    return rates
+
+
+@njit(inline="always")
+def _gather_sums(P, R, kd, i, sums, spill, chunks, n, width, finish, work):  # type: ignore[no-untyped-def]
+    s = sums[i]
+    for t in range(chunks - 1):
+        if i >= (t + 1) * n // chunks:  # particle i is in a later chunk than t's
+            for c in range(width):
+                s[c] += spill[t, i, c]
+    finish(P, R, kd, i, s, work)
+
+
+@njit(inline="always")
+def _nothing(P: np.ndarray, i: int) -> None:
+    return None
