@@ -8,7 +8,7 @@ elliptical drop of the speed benchmark this halves the cost of a rate evaluation
 docs/benchmarks.md); results differ from the gather loop's by the order of the sums
 (round-off).
 
-Threads. The particles are split into ``CHUNKS`` contiguous ranges, one per thread. A
+Threads. The particles are split into contiguous chunks, one per thread of the call. A
 pair whose two ends are in the chunk being worked on is added to the shared sums
 directly (no other thread writes there); the end of a pair that lies in a later chunk
 goes to the chunk's own spill buffer, added in the final pass. Particles are in spatial
@@ -25,8 +25,6 @@ import numpy as np
 
 from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
 
-#: Chunks of particles the pair loop splits the work into: the most threads numba may run.
-CHUNKS = max(1, int(numba.config.NUMBA_NUM_THREADS))
 
 
 def pairwise_loop(
@@ -39,8 +37,9 @@ def pairwise_loop(
     scratch: int = 0,
     approach: tuple[int, int] | None = None,
 ) -> Any:
-    """Compile ``rates(P, R, offsets, indices, kd, h) -> float`` that visits every listed
-    pair ``i <= j`` closer than ``cut * h`` once.
+    """``rates(P, R, offsets, indices, kd, h) -> float`` that visits every listed pair
+    ``i <= j`` closer than ``cut * h`` once: a compiled loop, called with the calling
+    thread's numba thread count (one chunk of particles per thread).
 
     Parameters
     ----------
@@ -70,7 +69,6 @@ def pairwise_loop(
         ``|v_ij . r_ij| / r_ij^2`` over the pairs (PySPH's time-step signal, see
         :mod:`sphkit.timestep`), at no extra pass over the pairs; without, it returns 0.
     """
-    chunks = CHUNKS
     has_prepare = prepare is not None
     prep = prepare if has_prepare else _nothing
     # the per-particle passes before and after the pairs run on one thread below this
@@ -90,7 +88,7 @@ def pairwise_loop(
         return vr
 
     @njit_parallel
-    def rates(P, R, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
+    def loop(P, R, offsets, indices, kd, h, chunks):  # type: ignore[no-untyped-def]
         n = P.shape[0]
         if has_prepare:
             if n >= parallel_from:
@@ -155,6 +153,10 @@ def pairwise_loop(
                 _gather_sums(P, R, kd, i, sums, spill, chunks, n, width, finish, work)
         return fastest.max()
 
+    def rates(P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> float:
+        return loop(P, R, offsets, indices, kd, h, max(1, numba.get_num_threads()))
+
+    rates.loop = loop  # type: ignore[attr-defined]
     return rates
 
 
