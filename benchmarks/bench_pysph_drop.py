@@ -192,12 +192,20 @@ class SphkitBench:
         return case, self._build(case, self.registry)
 
     def warm_up(self, kernel: str) -> float:
-        """Compile (or load from the cache) everything the run loop calls, untimed."""
+        """Compile (or load from the cache) everything the run loop calls, untimed: at a
+        size below and one above the particle count from which sphkit's per-particle
+        loops run in parallel (``sphkit.jit.PARTICLE_LOOPS_PARALLEL_FROM``), on every
+        thread count."""
+        import numba
+
         t0 = time.perf_counter()
-        case, sim = self.simulation(10, kernel, t_end=2e-5)
-        out = sim.run(case.run.t_end, case.run.output_times, case.run.series_interval)
-        if out.status != "completed":
-            raise RuntimeError(f"sphkit warm-up failed: {out.status} {out.reason}")
+        for nx in (10, 60):
+            for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+                numba.set_num_threads(threads)
+                case, sim = self.simulation(nx, kernel, t_end=2e-5)
+                out = sim.run(case.run.t_end, case.run.output_times, case.run.series_interval)
+                if out.status != "completed":
+                    raise RuntimeError(f"sphkit warm-up failed: {out.status} {out.reason}")
         self.first_startup[kernel] = time.perf_counter() - t0
         return self.first_startup[kernel]
 

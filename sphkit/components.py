@@ -250,6 +250,12 @@ class EquationOfState(Component):
     def functions(self, rho0: float) -> tuple[ScalarFunction, ScalarFunction]:
         raise NotImplementedError
 
+    def state_function(self, rho0: float) -> Callable[[float], tuple[float, float]] | None:
+        """Optionally, ``state(rho) -> (p, c)`` in one function (sharing the work of the
+        two, e.g. a logarithm), equal to ``functions``' pair; ``None``: sphkit calls both
+        (the conformance kit checks a given one against them)."""
+        return None
+
     def internal_energy(self, rho0: float) -> ScalarFunction:
         """``e(rho)``, the specific internal energy, zero at ``rho0``, with ``de/drho = p/rho^2``
         (background pressure included). A closed form where there is one."""

@@ -243,10 +243,13 @@ def njit_parallel(func: F | None = None, **options: Any) -> Any:
 prange = numba.prange
 
 #: Below this many particles a loop over the particles (no pairs) runs on one thread:
-#: it takes microseconds, and waking the sleeping OpenMP workers for a parallel region
-#: costs 80-130 us on this 2-core machine (``benchmarks/bench_regions.py``), more than
-#: the loop saves. ``SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM`` overrides it.
-PARTICLE_LOOPS_PARALLEL_FROM = int(os.environ.get("SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM", "50000"))
+#: it takes microseconds, and starting a parallel region costs more than it saves.
+#: How much depends on the wait policy (``benchmarks/bench_regions.py``, 2-core machine):
+#: 2-8 us while libgomp's workers still spin (the default), 80-130 us to wake sleeping
+#: ones (``OMP_WAIT_POLICY=PASSIVE``). ``SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM`` overrides it.
+PARTICLE_LOOPS_PARALLEL_FROM = int(
+    os.environ.get("SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM", "50000" if WAIT_POLICY.upper() == "PASSIVE" else "8000")
+)
 
 
 class ParticleLoop:

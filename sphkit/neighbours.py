@@ -594,7 +594,8 @@ def _pair_pass(dim: int, fill: bool) -> Any:
 
 @njit_particles
 def _max_displacement2(x: np.ndarray, x_ref: np.ndarray, periodic: np.ndarray, lengths: np.ndarray) -> float:
-    """Largest squared displacement ``|x - x_ref|**2`` (minimum image where periodic)."""
+    """Largest squared displacement ``|x - x_ref|**2`` (minimum image where periodic);
+    ``inf`` if a position is not finite."""
     n, dim = x.shape
     nblocks = 64
     block = (n + nblocks - 1) // nblocks
@@ -608,7 +609,8 @@ def _max_displacement2(x: np.ndarray, x_ref: np.ndarray, periodic: np.ndarray, l
                 if periodic[d]:
                     dx = _minimum_image_jit(dx, lengths[d])
                 r2 += dx * dx
-            worst = max(worst, r2)
+            if r2 > worst or r2 != r2:
+                worst = r2 if r2 == r2 else math.inf  # a NaN position moved "infinitely"
         largest[b] = worst
     return largest.max()
 
@@ -820,6 +822,8 @@ class NeighbourSearch:
         self.calls = 0
         self._reference: np.ndarray | None = None
         self._list: NeighbourList | None = None
+        self._periodic: np.ndarray | None = None
+        self._lengths: np.ndarray | None = None
 
     def state(self) -> dict[str, Any]:
         """What a checkpoint needs to continue with the very same lists."""
@@ -859,21 +863,25 @@ class NeighbourSearch:
         since the last build; otherwise returns the previous list.
         """
         self.calls += 1
+        # the common case first: no rebuild, and ``x`` (any layout, e.g. a view of the
+        # particle array) read in place; a non-finite position shows as an infinite
+        # displacement and is reported by the rebuild's checks
+        if not force and self._list is not None and self._max_displacement(x) <= 0.5 * self.skin:
+            return self._list
         x = _as_positions(x, self.box)
-        if force or self._list is None or self._max_displacement(x) > 0.5 * self.skin:
-            self._list = build_neighbours(x, self.list_radius, self.box)
-            self._reference = x.copy()
-            self.builds += 1
+        self._list = build_neighbours(x, self.list_radius, self.box)
+        self._reference = x.copy()
+        self.builds += 1
         return self._list
 
     def _max_displacement(self, x: np.ndarray) -> float:
         reference = self._reference
-        if reference is None or reference.shape != x.shape:
+        if reference is None or reference.shape != np.shape(x) or np.ndim(x) != 2:
             return math.inf
         if len(x) == 0:
             return 0.0
-        dim = x.shape[1]
-        periodic = np.array(self.box.periodic if self.box is not None else (False,) * dim, dtype=np.bool_)
-        lengths = self.box.lengths if self.box is not None else np.ones(dim)
-        with _threads_for(len(x)):
-            return math.sqrt(_max_displacement2(x, reference, periodic, lengths))
+        if self._periodic is None or len(self._periodic) != x.shape[1]:
+            dim = x.shape[1]
+            self._periodic = np.array(self.box.periodic if self.box is not None else (False,) * dim, dtype=np.bool_)
+            self._lengths = self.box.lengths if self.box is not None else np.ones(dim)
+        return math.sqrt(_max_displacement2(np.asarray(x, dtype=np.float64), reference, self._periodic, self._lengths))

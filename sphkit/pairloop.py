@@ -90,6 +90,7 @@ def pairwise_loop(
     @njit_parallel
     def loop(P, R, offsets, indices, kd, h, chunks):  # type: ignore[no-untyped-def]
         n = P.shape[0]
+        cut2 = (cut * h) * (cut * h)  # the kernels return 0 at r >= cut * h themselves
         if has_prepare:
             if n >= parallel_from:
                 for i in prange(n):
@@ -115,15 +116,13 @@ def pairwise_loop(
             best = 0.0
             for i in range(lo, hi):
                 for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    if j < i:
-                        continue
+                    j = indices[k]  # j >= i: the upper half of the list
                     rx, ry, rz, r = separation(P, i, j)
-                    if r >= cut * h:
-                        continue  # in the neighbour list's skin
+                    r2 = rx * rx + ry * ry + rz * rz
+                    if r2 >= cut2:
+                        continue  # in the neighbour list's skin (tested before r is used: no root)
                     if observe and j != i:
                         vr = v_dot_r(P, i, j, rx, ry, rz)
-                        r2 = r * r
                         if abs(vr) > best * r2 and r2 > 1e-12:
                             best = abs(vr) / r2
                     # where j's share goes: scratch for the particle itself, the shared sums
@@ -153,11 +152,61 @@ def pairwise_loop(
                 _gather_sums(P, R, kd, i, sums, spill, chunks, n, width, finish, work)
         return fastest.max()
 
+    # the upper half of the last neighbour list seen (j >= i), derived once per list: the
+    # search returns the same arrays until it rebuilds, as new arrays (held here, so the
+    # identity test cannot mistake a new list for the old one)
+    last: list[Any] = [None, None, None]
+
     def rates(P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> float:
-        return loop(P, R, offsets, indices, kd, h, max(1, numba.get_num_threads()))
+        if last[0] is not indices or last[1] is not offsets:
+            last[0], last[1] = indices, offsets
+            last[2] = upper_half(offsets, indices)
+        upper_offsets, upper_indices = last[2]
+        return loop(P, R, upper_offsets, upper_indices, kd, h, max(1, numba.get_num_threads()))
 
     rates.loop = loop  # type: ignore[attr-defined]
     return rates
+
+
+def upper_half(offsets: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The neighbours ``j >= i`` of every particle ``i`` of a CSR list (each pair once,
+    the particle itself included), in the list's order."""
+    return _upper_half(offsets, indices, offsets.shape[0] - 1 >= PARTICLE_LOOPS_PARALLEL_FROM)
+
+
+@njit_parallel
+def _upper_half(offsets: np.ndarray, indices: np.ndarray, parallel: bool) -> tuple[np.ndarray, np.ndarray]:
+    n = offsets.shape[0] - 1
+    counts = np.zeros(n + 1, dtype=np.int64)
+    if parallel:
+        for i in prange(n):
+            c = 0
+            for k in range(offsets[i], offsets[i + 1]):
+                c += indices[k] >= i
+            counts[i + 1] = c
+    else:
+        for i in range(n):
+            c = 0
+            for k in range(offsets[i], offsets[i + 1]):
+                c += indices[k] >= i
+            counts[i + 1] = c
+    upper_offsets = np.cumsum(counts)
+    upper = np.empty(upper_offsets[n], dtype=indices.dtype)
+    if parallel:
+        for i in prange(n):
+            q = upper_offsets[i]
+            for k in range(offsets[i], offsets[i + 1]):
+                if indices[k] >= i:
+                    upper[q] = indices[k]
+                    q += 1
+    else:
+        for i in range(n):
+            q = upper_offsets[i]
+            for k in range(offsets[i], offsets[i + 1]):
+                if indices[k] >= i:
+                    upper[q] = indices[k]
+                    q += 1
+    return upper_offsets, upper
 
 
 @njit(inline="always")

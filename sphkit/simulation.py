@@ -227,7 +227,7 @@ class Simulation:
     # -- rate evaluation ------------------------------------------------------------
 
     def _buffers(self, R: np.ndarray, t: float) -> Buffers:
-        x = np.ascontiguousarray(self.P[:, : self.dim])
+        x = self.P[:, : self.dim]  # a view: the search copies the positions only to rebuild
         nl = self.search.update(x)
         b = Buffers(self.P, R, nl.offsets, nl.indices, self.kd, self.h, self.fallbacks, t)
         if self.markers is not None:

@@ -27,7 +27,7 @@ from sphkit.components import (
     VelocityFilter,
 )
 from sphkit.context import CompileContext, FormulationContext
-from sphkit.jit import njit_parallel, njit_particles, prange
+from sphkit.jit import njit, njit_parallel, njit_particles, prange
 from sphkit.kernel_eval import as_compiled
 from sphkit.terms import sum_vector_terms
 
@@ -86,20 +86,30 @@ class PostStep:
 
 
 def eos_stage(eos: EquationOfState, ctx: CompileContext, reads: Names, writes: Names) -> Stage:
-    pressure, sound_speed = (as_compiled(f) for f in eos.functions(ctx.rho0))
+    combined = eos.state_function(ctx.rho0)
+    state = as_compiled(combined) if combined is not None else _state_of(*eos.functions(ctx.rho0))
     orho, op, oc = ctx.off("rho"), ctx.off("p"), ctx.off("c")
 
     @njit_particles
     def eos_loop(P: np.ndarray) -> None:
         for i in prange(P.shape[0]):
-            rho = P[i, orho]
-            P[i, op] = pressure(rho)
-            P[i, oc] = sound_speed(rho)
+            P[i, op], P[i, oc] = state(P[i, orho])
 
     def run(b: Buffers) -> None:
         eos_loop(b.P)
 
     return Stage(f"equation of state {eos.name}", eos.name, "particles", reads, writes, run)
+
+
+def _state_of(pressure: Any, sound_speed: Any) -> Any:
+    """``state(rho) -> (p, c)`` from an EOS's two functions."""
+    pressure, sound_speed = as_compiled(pressure), as_compiled(sound_speed)
+
+    @njit(inline="always")
+    def state(rho: float) -> tuple[float, float]:
+        return pressure(rho), sound_speed(rho)
+
+    return state
 
 
 def prepass_stage(corrections: Sequence[KernelCorrection], chain: KernelChain, reads: Names, writes: Names) -> Stage:

@@ -147,6 +147,22 @@ class Tait(EquationOfState):
 
         return pressure, sound_speed
 
+    def state_function(self, rho0: float):
+        """``(p, c)`` with one logarithm: the same arithmetic as :meth:`functions`."""
+        rho0 = _check_reference_density(self.name, rho0)
+        stiffness = self.stiffness(rho0)
+        gamma = self.params.gamma
+        p_background = self.params.background_pressure
+        inv_rho0 = 1.0 / rho0
+        c0 = self.reference_sound_speed(rho0)
+        half_gamma_minus_one = 0.5 * (gamma - 1.0)
+
+        def state(rho: float) -> tuple[float, float]:
+            log_x = math.log1p((rho - rho0) * inv_rho0)
+            return stiffness * math.expm1(gamma * log_x) + p_background, c0 * math.exp(half_gamma_minus_one * log_x)
+
+        return state
+
     def internal_energy(self, rho0: float) -> ScalarFunction:
         """``e(rho) = B/rho0 [x^(g-1)/(g-1) + 1/x - g/(g-1)] + p_b (1/rho0 - 1/rho)`` with
         ``x = rho/rho0``, ``g = gamma`` (``B/rho0 [ln x + 1/x - 1]`` for ``gamma = 1``),

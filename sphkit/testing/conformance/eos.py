@@ -25,12 +25,33 @@ def eos_behaviour(ctx: Context, eos: EquationOfState, example: int | None) -> No
     rec.run("eos.sound_speed_is_dp_drho", lambda: _eos_sound_speed(eos), example=example)
     rec.run("eos.reference_sound_speed", lambda: _eos_reference_sound_speed(eos), example=example)
     rec.run("eos.compiles", lambda: _eos_compiles(eos), example=example)
+    if overrides(type(eos), EquationOfState, "state_function"):
+        rec.run("eos.state_function_matches", lambda: _eos_state_function(eos), example=example)
     rec.run("eos.rejects_invalid_reference_density", lambda: _eos_rejects(eos), example=example)
     if overrides(type(eos), EquationOfState, "density"):
         rec.run("eos.inverse", lambda: _eos_inverse(eos), example=example)
     rec.run("eos.internal_energy_zero_at_rho0", lambda: _energy_zero(eos), example=example)
     rec.run("eos.internal_energy_is_integral_of_p_over_rho2", lambda: _energy_quadrature(eos), example=example)
     rec.run("eos.internal_energy_derivative", lambda: _energy_derivative(eos), example=example)
+
+
+def _eos_state_function(eos: EquationOfState) -> None:
+    """``state_function``'s ``(p, c)`` equal ``functions``' pressure and sound speed."""
+    from sphkit.kernel_eval import as_compiled
+
+    for rho0 in _REFERENCE_DENSITIES:
+        state = eos.state_function(rho0)
+        require(state is not None, "state_function is overridden but returns None")
+        state = as_compiled(state)
+        pressure, sound_speed = (as_compiled(f) for f in eos.functions(rho0))
+        for rho in _DENSITY_RATIOS * rho0:
+            p, c = state(float(rho))
+            p_ref, c_ref = pressure(float(rho)), sound_speed(float(rho))
+            scale = rho0 * eos.reference_sound_speed(rho0) ** 2
+            require(
+                abs(p - p_ref) <= 1e-12 * scale and abs(c - c_ref) <= 1e-12 * abs(c_ref),
+                f"state_function({rho:.6g}) = ({p:.15g}, {c:.15g}) but functions give ({p_ref:.15g}, {c_ref:.15g}) (rho0 = {rho0:g})",
+            )
 
 
 def _eos_monotone(eos: EquationOfState) -> None:
