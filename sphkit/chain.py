@@ -44,7 +44,6 @@ import numpy as np
 from sphkit.components import KernelCorrection
 from sphkit.jit import njit, njit_parallel, prange
 from sphkit.kernel_eval import CompiledKernel, as_compiled
-from sphkit.pairloop import pairwise_loop
 
 
 class MomentCorrection:
@@ -188,89 +187,136 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
     """The fused pre-pass of a chain of :class:`MomentCorrection` s (see the module):
     ``moment_pass(P, offsets, indices, kd, h, flags)`` fills ``kd`` and, when ``og`` is
     given, the velocity gradient ``P[:, og:og + dim*dim]`` (row-major ``dv_a/dx_b``) as the
-    generic pre-passes and velocity-gradient stage would. Every pair is visited once
-    (:func:`sphkit.pairloop.pairwise_loop`): the plain kernel of a pair gives the moments
-    of both ends."""
+    generic pre-passes and velocity-gradient stage would. The sums of a particle are
+    kept in scalars (registers), 28 of them in three dimensions. (A gather loop: visiting
+    every pair once, with the far end's 15 (2D) or 28 (3D) sums in memory, was measured
+    no faster and takes 336 bytes per particle more in 3D; docs/benchmarks.md.)"""
     if chain.from_moments is None:
         raise ValueError("the chain has a correction that is not a MomentCorrection: use its pre-passes")
     dim = chain.kernel.dim
-    value_and_gradient = chain.kernel.value_and_gradient
+    value, gradient_factor = chain.kernel.value, chain.kernel.gradient_factor
     cut = chain.kernel.support_radius_factor
     fused, maps = chain.from_moments, chain.apply
     width = max(chain.width, 1)
     gradv = og is not None
     o_g = int(og) if og is not None else 0
-    # the sums of a particle: s, g (dim), A (dim x dim), b (dim), and with the velocity
-    # gradient C (dim x dim) and e (dim)
-    kg, ka = 1, 1 + dim
-    kb = ka + dim * dim
-    kc = kb + dim
-    ke = kc + dim * dim
-    nsums = ke + dim if gradv else kc
 
-    @njit(inline="always")
-    def body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj):  # type: ignore[no-untyped-def]
-        w, f = value_and_gradient(r, h)
-        vi = P[i, om] / P[i, orho]
-        vj = P[j, om] / P[j, orho]
-        # grad_i W_ij = f r_ij, and d = r_j - r_i = -r_ij seen from i (+r_ij from j)
-        fr0, fr1, fr2 = f * rx, f * ry, f * rz
-        S[i, 0] += vj * w
-        T[tj, 0] += vi * w
-        for a in range(dim):
-            fa = fr0 if a == 0 else (fr1 if a == 1 else fr2)
-            da = -rx if a == 0 else (-ry if a == 1 else -rz)
-            S[i, kg + a] += vj * fa
-            T[tj, kg + a] -= vi * fa
-            S[i, kb + a] += vj * w * da
-            T[tj, kb + a] -= vi * w * da
-            for b in range(dim):
-                db = -rx if b == 0 else (-ry if b == 1 else -rz)
-                S[i, ka + a * dim + b] += vj * fa * db
-                T[tj, ka + a * dim + b] += vi * fa * db
-            if gradv:
-                ua = P[j, ov + a] - P[i, ov + a]
-                S[i, ke + a] += ua * vj * w
-                T[tj, ke + a] -= ua * vi * w
-                for b in range(dim):
-                    fb = fr0 if b == 0 else (fr1 if b == 1 else fr2)
-                    S[i, kc + a * dim + b] += ua * vj * fb
-                    T[tj, kc + a * dim + b] += ua * vi * fb
-
-    @njit(inline="always")
-    def finish(P, flags, kd, i, s, work):  # type: ignore[no-untyped-def]
-        mom = work[:16]
-        acc = work[16 : 16 + width]
-        for c in range(16):
-            mom[c] = 0.0
-        mom[0] = s[0]
-        for a in range(dim):
-            mom[1 + a] = s[kg + a]
-            mom[13 + a] = s[kb + a]
-            for b in range(dim):
-                mom[4 + 3 * a + b] = s[ka + a * dim + b]
-        flags[i] += fused(kd, i, mom, acc)
-        if gradv:
-            c = kc
-            _w, x0, x1, x2 = maps(kd, i, s[ke], s[c], s[c + 1] if dim > 1 else 0.0, s[c + 2] if dim > 2 else 0.0)
-            P[i, o_g] = x0
-            if dim > 1:
-                P[i, o_g + 1] = x1
-                _w, y0, y1, y2 = maps(kd, i, s[ke + 1], s[c + dim], s[c + dim + 1], s[c + dim + 2] if dim > 2 else 0.0)
-                P[i, o_g + dim] = y0
-                P[i, o_g + dim + 1] = y1
-            if dim > 2:
-                P[i, o_g + 2] = x2
-                P[i, o_g + 5] = y2
-                _w, z0, z1, z2 = maps(kd, i, s[ke + 2], s[c + 6], s[c + 7], s[c + 8])
-                P[i, o_g + 6] = z0
-                P[i, o_g + 7] = z1
-                P[i, o_g + 8] = z2
-
-    loop = pairwise_loop(body, nsums, finish, separation, cut, scratch=16 + width)
-
+    @njit_parallel
     def moment_pass(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float, flags: np.ndarray) -> None:
-        loop(P, flags, offsets, indices, kd, h)
+        n = P.shape[0]
+        nchunks = min(n, 256)
+        for chunk in prange(nchunks):
+            mom = np.empty(16)
+            acc = np.empty(width)
+            for i in range(chunk * n // nchunks, (chunk + 1) * n // nchunks):
+                s = 0.0
+                g0 = 0.0
+                g1 = 0.0
+                g2 = 0.0
+                a00 = 0.0
+                a01 = 0.0
+                a02 = 0.0
+                a10 = 0.0
+                a11 = 0.0
+                a12 = 0.0
+                a20 = 0.0
+                a21 = 0.0
+                a22 = 0.0
+                b0 = 0.0
+                b1 = 0.0
+                b2 = 0.0
+                c00 = 0.0
+                c01 = 0.0
+                c02 = 0.0
+                c10 = 0.0
+                c11 = 0.0
+                c12 = 0.0
+                c20 = 0.0
+                c21 = 0.0
+                c22 = 0.0
+                e0 = 0.0
+                e1 = 0.0
+                e2 = 0.0
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = indices[k]
+                    rx, ry, rz, r = separation(P, i, j)
+                    if r >= cut * h:
+                        continue  # in the list's skin, outside the support
+                    vj = P[j, om] / P[j, orho]
+                    f = gradient_factor(r, h)
+                    vw = vj * value(r, h)
+                    vgx = vj * (f * rx)
+                    vgy = vj * (f * ry)
+                    vgz = vj * (f * rz)
+                    # d = r_j - r_i = -(rx, ry, rz)
+                    s += vw
+                    g0 += vgx
+                    a00 += vgx * -rx
+                    b0 += vw * -rx
+                    if dim > 1:
+                        g1 += vgy
+                        a01 += vgx * -ry
+                        a10 += vgy * -rx
+                        a11 += vgy * -ry
+                        b1 += vw * -ry
+                    if dim > 2:
+                        g2 += vgz
+                        a02 += vgx * -rz
+                        a12 += vgy * -rz
+                        a20 += vgz * -rx
+                        a21 += vgz * -ry
+                        a22 += vgz * -rz
+                        b2 += vw * -rz
+                    if gradv:
+                        u0 = P[j, ov] - P[i, ov]
+                        c00 += u0 * vgx
+                        e0 += u0 * vw
+                        if dim > 1:
+                            u1 = P[j, ov + 1] - P[i, ov + 1]
+                            c01 += u0 * vgy
+                            c10 += u1 * vgx
+                            c11 += u1 * vgy
+                            e1 += u1 * vw
+                        if dim > 2:
+                            u2 = P[j, ov + 2] - P[i, ov + 2]
+                            c02 += u0 * vgz
+                            c12 += u1 * vgz
+                            c20 += u2 * vgx
+                            c21 += u2 * vgy
+                            c22 += u2 * vgz
+                            e2 += u2 * vw
+                mom[0] = s
+                mom[1] = g0
+                mom[2] = g1
+                mom[3] = g2
+                mom[4] = a00
+                mom[5] = a01
+                mom[6] = a02
+                mom[7] = a10
+                mom[8] = a11
+                mom[9] = a12
+                mom[10] = a20
+                mom[11] = a21
+                mom[12] = a22
+                mom[13] = b0
+                mom[14] = b1
+                mom[15] = b2
+                flags[i] += fused(kd, i, mom, acc)
+                if gradv:
+                    _w, x0, x1, x2 = maps(kd, i, e0, c00, c01, c02)
+                    P[i, o_g] = x0
+                    if dim > 1:
+                        P[i, o_g + 1] = x1
+                        _w, y0, y1, y2 = maps(kd, i, e1, c10, c11, c12)
+                        P[i, o_g + dim] = y0
+                        P[i, o_g + dim + 1] = y1
+                    if dim > 2:
+                        P[i, o_g + 2] = x2
+                        P[i, o_g + 5] = y2
+                        _w, z0, z1, z2 = maps(kd, i, e2, c20, c21, c22)
+                        P[i, o_g + 6] = z0
+                        P[i, o_g + 7] = z1
+                        P[i, o_g + 8] = z2
 
     return moment_pass
 
