@@ -35,7 +35,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 #: between parallel regions: libgomp's default (``""``: spin for a while, then sleep)
 #: unless ``OMP_WAIT_POLICY`` or ``GOMP_SPINCOUNT`` says otherwise. A step runs several
 #: short regions with serial work between them; waking a sleeping worker costs
-#: 80-130 us on this 2-core machine (``benchmarks/bench_regions.py``), so on an idle
+#: 70-130 us on this 2-core machine (``benchmarks/bench_regions.py``), so on an idle
 #: machine spinning workers run the speed benchmark's drop 1.4x faster than sleeping
 #: ones (``OMP_WAIT_POLICY=PASSIVE``). On a busy machine spinning workers take the cores
 #: other processes need (two such runs at once took 3x longer than with sleeping
@@ -245,7 +245,7 @@ prange = numba.prange
 #: Below this many particles a loop over the particles (no pairs) runs on one thread:
 #: it takes microseconds, and starting a parallel region costs more than it saves.
 #: How much depends on the wait policy (``benchmarks/bench_regions.py``, 2-core machine):
-#: 2-8 us while libgomp's workers still spin (the default), 80-130 us to wake sleeping
+#: 2-11 us while libgomp's workers still spin (the default), 70-130 us to wake sleeping
 #: ones (``OMP_WAIT_POLICY=PASSIVE``). ``SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM`` overrides it.
 PARTICLE_LOOPS_PARALLEL_FROM = int(
     os.environ.get("SPHKIT_PARTICLE_LOOPS_PARALLEL_FROM", "50000" if WAIT_POLICY.upper() == "PASSIVE" else "8000")
