@@ -44,7 +44,6 @@ import json
 import math
 import os
 import re
-import resource
 import statistics
 import shutil
 import subprocess
@@ -115,39 +114,23 @@ def loadavg() -> str:
         return "n/a"
 
 
-def _cpu_jiffies() -> tuple[int, int] | None:
-    """(busy, total) jiffies of all CPUs from /proc/stat, or None off Linux."""
-    try:
-        with open("/proc/stat") as fh:
-            fields = [int(v) for v in fh.readline().split()[1:]]
-    except (OSError, ValueError):
-        return None
-    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)  # idle + iowait
-    total = sum(fields[:8])  # user nice system idle iowait irq softirq steal
-    return total - idle, total
-
-
-def _own_cpu() -> float:
-    me = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
-
-
 class CpuWatch:
     """CPU used by other processes (in cores) between construction and :meth:`stop`."""
 
     def __init__(self) -> None:
+        from sphkit.cores import machine_busy, own_cpu
+
+        self._busy, self._own = machine_busy, own_cpu
         self.t0 = time.perf_counter()
-        self.j0 = _cpu_jiffies()
-        self.own0 = _own_cpu()
+        self.j0 = machine_busy()
+        self.own0 = own_cpu(children=True)
 
     def stop(self) -> float:
         wall = time.perf_counter() - self.t0
-        j1 = _cpu_jiffies()
+        j1 = self._busy()
         if self.j0 is None or j1 is None or wall <= 0.0:
             return math.nan
-        busy = (j1[0] - self.j0[0]) / os.sysconf("SC_CLK_TCK")
-        return max(0.0, (busy - (_own_cpu() - self.own0)) / wall)
+        return max(0.0, ((j1 - self.j0) - (self._own(children=True) - self.own0)) / wall)
 
 
 @dataclass

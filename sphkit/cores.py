@@ -32,7 +32,7 @@ BUSY = 0.5
 FREE = 0.25
 
 
-def _machine_busy() -> float | None:
+def machine_busy() -> float | None:
     """Busy CPU seconds of the whole machine since boot, from /proc/stat (None off Linux)."""
     try:
         with open("/proc/stat") as fh:
@@ -43,9 +43,14 @@ def _machine_busy() -> float | None:
     return (sum(fields[:8]) - idle) / os.sysconf("SC_CLK_TCK")
 
 
-def _own_cpu() -> float:
+def own_cpu(children: bool = False) -> float:
+    """CPU seconds this process used (and, with ``children``, its finished children)."""
     me = resource.getrusage(resource.RUSAGE_SELF)
-    return me.ru_utime + me.ru_stime
+    total = me.ru_utime + me.ru_stime
+    if children:
+        kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+        total += kids.ru_utime + kids.ru_stime
+    return total
 
 
 class CoreShare:
@@ -59,8 +64,8 @@ class CoreShare:
         self.threads = self.wanted
         self.changes = 0
         self._t = time.perf_counter()
-        self._busy = _machine_busy()
-        self._own = _own_cpu()
+        self._busy = machine_busy()
+        self._own = own_cpu()
         self.enabled = self._busy is not None and self.wanted > 1
 
     def __enter__(self) -> CoreShare:
@@ -74,7 +79,7 @@ class CoreShare:
     def others(self) -> float | None:
         """Cores used by other processes since the last look (and start a new interval)."""
         now = time.perf_counter()
-        busy, own = _machine_busy(), _own_cpu()
+        busy, own = machine_busy(), own_cpu()
         if busy is None or self._busy is None:
             return None
         wall = now - self._t

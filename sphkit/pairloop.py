@@ -23,7 +23,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
+from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, njit_particles, prange
 
 
 
@@ -100,7 +100,7 @@ def pairwise_loop(
                     prep(P, i)
         sums = np.empty((n, width))
         spill = np.empty((chunks - 1, n, width))
-        scratch = np.empty((chunks, width))
+        discard = np.empty((chunks, width))  # j's share of the pair of a particle with itself
         fastest = np.zeros(chunks)
         for t in prange(chunks):
             lo = t * n // chunks
@@ -130,7 +130,7 @@ def pairwise_loop(
                     # (rows as int64 on every branch: the loop index may be unsigned, and numba
                     # unifies signed and unsigned integers to a float)
                     if j == i:
-                        dest_of_j = scratch
+                        dest_of_j = discard
                         row_of_j = np.int64(t)
                     elif j < hi:
                         dest_of_j = sums
@@ -164,49 +164,37 @@ def pairwise_loop(
         upper_offsets, upper_indices = last[2]
         return loop(P, R, upper_offsets, upper_indices, kd, h, max(1, numba.get_num_threads()))
 
-    rates.loop = loop  # type: ignore[attr-defined]
     return rates
 
 
 def upper_half(offsets: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The neighbours ``j >= i`` of every particle ``i`` of a CSR list (each pair once,
     the particle itself included), in the list's order."""
-    return _upper_half(offsets, indices, offsets.shape[0] - 1 >= PARTICLE_LOOPS_PARALLEL_FROM)
-
-
-@njit_parallel
-def _upper_half(offsets: np.ndarray, indices: np.ndarray, parallel: bool) -> tuple[np.ndarray, np.ndarray]:
-    n = offsets.shape[0] - 1
-    counts = np.zeros(n + 1, dtype=np.int64)
-    if parallel:
-        for i in prange(n):
-            c = 0
-            for k in range(offsets[i], offsets[i + 1]):
-                c += indices[k] >= i
-            counts[i + 1] = c
-    else:
-        for i in range(n):
-            c = 0
-            for k in range(offsets[i], offsets[i + 1]):
-                c += indices[k] >= i
-            counts[i + 1] = c
+    counts = np.zeros(offsets.shape[0], dtype=np.int64)
+    _count_upper(counts, offsets, indices)
     upper_offsets = np.cumsum(counts)
-    upper = np.empty(upper_offsets[n], dtype=indices.dtype)
-    if parallel:
-        for i in prange(n):
-            q = upper_offsets[i]
-            for k in range(offsets[i], offsets[i + 1]):
-                if indices[k] >= i:
-                    upper[q] = indices[k]
-                    q += 1
-    else:
-        for i in range(n):
-            q = upper_offsets[i]
-            for k in range(offsets[i], offsets[i + 1]):
-                if indices[k] >= i:
-                    upper[q] = indices[k]
-                    q += 1
+    upper = np.empty(upper_offsets[-1], dtype=indices.dtype)
+    _fill_upper(upper_offsets, offsets, indices, upper)
     return upper_offsets, upper
+
+
+@njit_particles
+def _count_upper(counts: np.ndarray, offsets: np.ndarray, indices: np.ndarray) -> None:
+    for i in prange(offsets.shape[0] - 1):
+        c = 0
+        for k in range(offsets[i], offsets[i + 1]):
+            c += indices[k] >= i
+        counts[i + 1] = c
+
+
+@njit_particles
+def _fill_upper(upper_offsets: np.ndarray, offsets: np.ndarray, indices: np.ndarray, upper: np.ndarray) -> None:
+    for i in prange(offsets.shape[0] - 1):
+        q = upper_offsets[i]
+        for k in range(offsets[i], offsets[i + 1]):
+            if indices[k] >= i:
+                upper[q] = indices[k]
+                q += 1
 
 
 @njit(inline="always")

@@ -130,14 +130,17 @@ class Tait(EquationOfState):
     def background_pressure(self, rho0: float) -> float:
         return self.params.background_pressure
 
-    def functions(self, rho0: float) -> tuple[ScalarFunction, ScalarFunction]:
+    def _constants(self, rho0: float) -> tuple[float, float, float, float, float, float, float]:
+        """``(rho0, B, gamma, p_b, 1/rho0, c0, (gamma - 1)/2)``, as both compiled forms use them."""
         rho0 = _check_reference_density(self.name, rho0)
-        stiffness = self.stiffness(rho0)
         gamma = self.params.gamma
-        p_background = self.params.background_pressure
-        inv_rho0 = 1.0 / rho0
-        c0 = self.reference_sound_speed(rho0)
-        half_gamma_minus_one = 0.5 * (gamma - 1.0)
+        return (
+            rho0, self.stiffness(rho0), gamma, self.params.background_pressure, 1.0 / rho0,
+            self.reference_sound_speed(rho0), 0.5 * (gamma - 1.0),
+        )
+
+    def functions(self, rho0: float) -> tuple[ScalarFunction, ScalarFunction]:
+        rho0, stiffness, gamma, p_background, inv_rho0, c0, half_gamma_minus_one = self._constants(rho0)
 
         def pressure(rho: float) -> float:
             return stiffness * math.expm1(gamma * math.log1p((rho - rho0) * inv_rho0)) + p_background
@@ -154,13 +157,7 @@ class Tait(EquationOfState):
         ``expm1(gamma log1p(u))`` is, and ``c = c0 sqrt(x^(gamma-1))``; otherwise with one
         logarithm for both. Equal to :meth:`functions` to round-off (the kit checks it);
         on the speed benchmark's drop the EOS pass takes 5 times less."""
-        rho0 = _check_reference_density(self.name, rho0)
-        stiffness = self.stiffness(rho0)
-        gamma = self.params.gamma
-        p_background = self.params.background_pressure
-        inv_rho0 = 1.0 / rho0
-        c0 = self.reference_sound_speed(rho0)
-        half_gamma_minus_one = 0.5 * (gamma - 1.0)
+        rho0, stiffness, gamma, p_background, inv_rho0, c0, half_gamma_minus_one = self._constants(rho0)
         if gamma == int(gamma) and 1 <= gamma <= 16:
             g = int(gamma)
             # C(g, k) for k = g, g-1, ..., 1: the Horner coefficients, highest power first

@@ -121,15 +121,16 @@ class MonaghanArtificial(PairViscosity):
             return Fields(reads=("x", "v", "rho", "m"))
         return super().fields(dim)
 
-    def compile_pair(self, ctx):
+    def _settings(self, ctx):  # type: ignore[no-untyped-def]
+        """The constants both the one-sided and the two-sided term compile in."""
         p = self.params
         alpha = DEFAULT_ALPHA if p.alpha is None else float(p.alpha)
-        beta, eta = float(p.beta), float(p.eta)
-        every_pair = p.pairs == "all"
-        by_nu = p.nu is not None
         nu_coef = 2.0 * (ctx.dim + 2) * float(p.nu or 0.0)
-        dim = ctx.dim
-        ov, om, orho, oc = ctx.off("v"), ctx.off("m"), ctx.off("rho"), ctx.off("c")
+        offsets = (ctx.off("v"), ctx.off("m"), ctx.off("rho"), ctx.off("c"))
+        return (alpha, float(p.beta), float(p.eta), p.pairs == "all", p.nu is not None, nu_coef, ctx.dim, *offsets)
+
+    def compile_pair(self, ctx):
+        alpha, beta, eta, every_pair, by_nu, nu_coef, dim, ov, om, orho, oc = self._settings(ctx)
 
         def accel(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):
             vr = (P[i, ov] - P[j, ov]) * rx
@@ -153,14 +154,7 @@ class MonaghanArtificial(PairViscosity):
     def compile_pair_both(self, ctx):
         """Both ends of a pair at once: ``Pi_ij`` is symmetric, so it is computed once
         and weighted by ``m_j`` for ``i`` and by ``m_i`` for ``j``."""
-        p = self.params
-        alpha = DEFAULT_ALPHA if p.alpha is None else float(p.alpha)
-        beta, eta = float(p.beta), float(p.eta)
-        every_pair = p.pairs == "all"
-        by_nu = p.nu is not None
-        nu_coef = 2.0 * (ctx.dim + 2) * float(p.nu or 0.0)
-        dim = ctx.dim
-        ov, om, orho, oc = ctx.off("v"), ctx.off("m"), ctx.off("rho"), ctx.off("c")
+        alpha, beta, eta, every_pair, by_nu, nu_coef, dim, ov, om, orho, oc = self._settings(ctx)
 
         def accel(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):
             vr = (P[i, ov] - P[j, ov]) * rx
