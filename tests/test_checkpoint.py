@@ -98,7 +98,9 @@ def test_study_run_resume_continues_a_killed_case_from_its_checkpoint(tmp_path):
 
     text = TANK.replace(
         "run: {t_end: 0.05, output_times: [0.05], series_interval: 0.01}",
-        "run: {t_end: 1.5, output_times: [1.5], series_interval: 0.1, checkpoint_interval: 0.02}",
+        # long enough that the kill lands mid-case on a fast machine: the first checkpoint
+        # comes at 0.02 s of 4 s
+        "run: {t_end: 4.0, output_times: [4.0], series_interval: 0.1, checkpoint_interval: 0.02}",
     )
     study = tmp_path / "s.yaml"
     study.write_text(text)
@@ -117,7 +119,7 @@ def test_study_run_resume_continues_a_killed_case_from_its_checkpoint(tmp_path):
     deadline = time.time() + 120
     while not checkpoint.exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    time.sleep(0.3)
+    time.sleep(0.1)
     assert proc.poll() is None, "the case finished before it could be killed; make it longer"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
