@@ -232,12 +232,55 @@ FASTMATH: set[str] | bool = (
 )
 
 
-def njit_parallel(func: F | None = None, **options: Any) -> Any:
-    """Like :func:`njit` with ``parallel=True`` (use ``numba.prange`` over particles)
-    and the :data:`FASTMATH` flags."""
+def _njit_parallel(func: F, **options: Any) -> Any:
     options.setdefault("parallel", True)
     options.setdefault("fastmath", FASTMATH)
     return njit(func, **options)
+
+
+def _serial_copy(func: Callable[..., Any], options: dict[str, Any]) -> Any:
+    """``func`` compiled without ``parallel`` (``prange`` is then ``range``), cached apart."""
+    serial = types.FunctionType(func.__code__, func.__globals__, func.__name__, func.__defaults__, func.__closure__)
+    serial.__qualname__ = func.__qualname__ + "_serial"
+    serial.__module__ = func.__module__
+    serial.__doc__ = func.__doc__
+    serial_options = {k: v for k, v in options.items() if k != "parallel"}
+    serial_options.setdefault("fastmath", FASTMATH)
+    return njit(serial, **serial_options)
+
+
+class ThreadedLoop:
+    """A parallel loop compiled twice, serial and parallel, the version chosen at each
+    call by the calling thread's numba thread count: serial on one thread.
+
+    On one thread the parallel version gains nothing and still pays for its region
+    (start, scheduling, join); compiling it costs about half again what the serial
+    version costs (numba's parallel transforms). Small problems run on one thread
+    (:func:`threads_for`), so they compile and run only the serial version. Call it from
+    Python; compiled code calls :attr:`parallel` or :attr:`serial`."""
+
+    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
+        self.parallel = _njit_parallel(func, **options)
+        self.serial = _serial_copy(func, options)
+        self.py_func = func
+        self.__doc__ = func.__doc__
+        self.__name__ = func.__name__
+        self.__qualname__ = func.__qualname__
+
+    def __call__(self, *args: Any) -> Any:
+        loop = self.serial if numba.get_num_threads() == 1 else self.parallel
+        return loop(*args)
+
+
+def njit_parallel(func: F | None = None, **options: Any) -> Any:
+    """Like :func:`njit` with ``parallel=True`` (use ``numba.prange`` over particles)
+    and the :data:`FASTMATH` flags, as a :class:`ThreadedLoop` (the serial version on
+    one thread)."""
+
+    def wrap(f: F) -> ThreadedLoop:
+        return ThreadedLoop(f, options)
+
+    return wrap(func) if func is not None else wrap
 
 
 prange = numba.prange
@@ -252,27 +295,15 @@ PARTICLE_LOOPS_PARALLEL_FROM = int(
 )
 
 
-class ParticleLoop:
+class ParticleLoop(ThreadedLoop):
     """A loop over particles compiled twice, serial and parallel, the version chosen at
-    each call by the length of its first argument (:data:`PARTICLE_LOOPS_PARALLEL_FROM`).
-    Call it from Python; compiled code calls :attr:`parallel` or :attr:`serial`."""
-
-    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
-        self.parallel = njit_parallel(func, **options)
-        serial = types.FunctionType(func.__code__, func.__globals__, func.__name__, func.__defaults__, func.__closure__)
-        serial.__qualname__ = func.__qualname__ + "_serial"
-        serial.__module__ = func.__module__
-        serial.__doc__ = func.__doc__
-        serial_options = {k: v for k, v in options.items() if k != "parallel"}
-        serial_options.setdefault("fastmath", FASTMATH)
-        self.serial = njit(serial, **serial_options)
-        self.py_func = func
-        self.__doc__ = func.__doc__
-        self.__name__ = func.__name__
+    each call by the length of its first argument (:data:`PARTICLE_LOOPS_PARALLEL_FROM`),
+    serial on one thread whatever the length. Call it from Python; compiled code calls
+    :attr:`parallel` or :attr:`serial`."""
 
     def __call__(self, first: Any, *args: Any) -> Any:
-        loop = self.parallel if len(first) >= PARTICLE_LOOPS_PARALLEL_FROM else self.serial
-        return loop(first, *args)
+        parallel = len(first) >= PARTICLE_LOOPS_PARALLEL_FROM and numba.get_num_threads() > 1
+        return (self.parallel if parallel else self.serial)(first, *args)
 
 
 def njit_particles(func: F | None = None, **options: Any) -> Any:

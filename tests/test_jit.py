@@ -20,10 +20,11 @@ def make(scale):
         for i in prange(r.shape[0]):
             out[i] = scale * value(r[i], 1.0)
     return njit_parallel(loop)
-d = make(2.0)
+loop = make(2.0)
 from numba.core import types
 sig = (types.float64[::1], types.float64[::1])
-print(d._cache._index_key(sig, d.targetctx.codegen())[2][0])
+# both compilations of the loop: the parallel one and its serial copy (sphkit.jit.ThreadedLoop)
+print(" ".join(str(d._cache._index_key(sig, d.targetctx.codegen())[2][0]) for d in (loop.parallel, loop.serial)))
 """
 
 
