@@ -10,12 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 from sphkit.assembly import Buffers, Pipeline, SchemeParts, assemble
+from sphkit.jit import PARALLEL_FROM_PAIRS, threads_for
 from sphkit.neighbours import Box, build_neighbours
 from sphkit.state import Layout
 
 
 class RateProbe:
-    """The assembled pipeline of ``parts`` evaluated once on a cloud.
+    """The assembled pipeline of ``parts`` evaluated once on a cloud (the stages from the
+    formulation on when their results are first read: :attr:`R`, :meth:`rate`,
+    :meth:`field`, :meth:`evaluate`).
 
     Parameters
     ----------
@@ -65,17 +68,47 @@ class RateProbe:
         radius = self.pipeline.chain.kernel.support_radius(self.h)
         self.neighbours = build_neighbours(x, radius, box)
         self.kd = self.pipeline.chain.allocate(n)
-        self.R = np.zeros((n, lay.n_evolved))
+        self._R = np.zeros((n, lay.n_evolved))
         self.fallbacks = np.zeros(n, dtype=np.int32)
         self.buffers = Buffers(
-            P, self.R, self.neighbours.offsets, self.neighbours.indices, self.kd, self.h, self.fallbacks
+            P, self._R, self.neighbours.offsets, self.neighbours.indices, self.kd, self.h, self.fallbacks
         )
         if self.pipeline.initialise is not None:  # the formulation's initial values of its own fields
-            self.pipeline.stages[0].run(self.buffers)  # p and c from the EOS first
+            with self._threads():
+                self.pipeline.stages[0].run(self.buffers)  # p and c from the EOS first
             self.pipeline.initialise(P)
-        self.pipeline.evaluate(self.buffers)
+        # The stages before the first one that writes a rate (EOS, kernel corrections,
+        # gradients) run now; the rest (the formulation and what follows) when a rate or a
+        # field they write is first read, or on :meth:`evaluate`. A check of the kernel
+        # corrections then never compiles a formulation loop.
+        stages = list(self.pipeline.stages)
+        first = next((k for k, s in enumerate(stages) if any(w.endswith("/dt") for w in s.writes)), len(stages))
+        with self._threads():
+            for stage in stages[:first]:
+                stage.run(self.buffers)
+        self._pending = stages[first:]
+        self._later = {w for s in self._pending for w in s.writes}
+
+    def _threads(self):  # type: ignore[no-untyped-def]
+        # as a simulation runs its loops: on one thread below PARALLEL_FROM_PAIRS listed pairs
+        return threads_for(int(self.neighbours.indices.size), PARALLEL_FROM_PAIRS)
+
+    def evaluate(self) -> None:
+        """Run the stages not yet run (the formulation and after); a no-op once done."""
+        pending, self._pending = self._pending, []
+        with self._threads():
+            for stage in pending:
+                stage.run(self.buffers)
+
+    @property
+    def R(self) -> np.ndarray:
+        """The rates ``[n, n_evolved]`` (the whole pipeline evaluated)."""
+        self.evaluate()
+        return self._R
 
     def field(self, name: str) -> np.ndarray:
+        if name in self._later:
+            self.evaluate()
         col = self.layout[name]
         out = self.P[:, col.slice]
         return out[:, 0] if col.width == 1 else out
@@ -92,6 +125,7 @@ class RateProbe:
         nnz = nl.indices.size
         w = np.empty(nnz)
         g = np.empty((nnz, 3))
-        self.pipeline.chain.pair_values(self.P, nl.offsets, nl.indices, self.kd, self.h, w, g)
+        with self._threads():
+            self.pipeline.chain.pair_values(self.P, nl.offsets, nl.indices, self.kd, self.h, w, g)
         i = np.repeat(np.arange(nl.offsets.size - 1), np.diff(nl.offsets))
         return i, nl.indices.astype(np.int64), w, g
