@@ -17,6 +17,12 @@ from sphkit.testing import RateProbe
 from sphkit.testing.strategies import clouds
 
 CHAINS = [["kernel_renormalisation"], ["kernel_renormalisation", "gradient_correction"]]
+#: (kernel, chain) pairs the fused pass is checked with, each in 1, 2 and 3 dimensions: both
+#: chains with the cubic spline, the full chain with a kernel of another support (Wendland
+#: C2, 2h) and with the Gaussian (3h, never exactly zero inside). The pass sees the kernel
+#: only through its value and gradient, so not every kernel meets every chain (each pair
+#: of them is a pipeline to compile).
+COMBINATIONS = [("cubic_spline", CHAINS[0]), ("cubic_spline", CHAINS[1]), ("wendland_c2", CHAINS[1]), ("gaussian", CHAINS[1])]
 
 
 def _parts(registry, corrections, kernel="cubic_spline"):
@@ -30,8 +36,9 @@ def _parts(registry, corrections, kernel="cubic_spline"):
 
 
 @settings(max_examples=25)
-@given(cloud=clouds(), chain=st.sampled_from(CHAINS), kernel=st.sampled_from(["cubic_spline", "wendland_c2", "gaussian"]))
-def test_fused_pass_reproduces_the_generic_chain(registry, cloud, chain, kernel):
+@given(cloud=clouds(), combination=st.sampled_from(COMBINATIONS))
+def test_fused_pass_reproduces_the_generic_chain(registry, cloud, combination):
+    kernel, chain = combination
     rng = np.random.default_rng(cloud.x.shape[0])
     v = rng.normal(size=cloud.x.shape)
     probe = RateProbe(_parts(registry, chain, kernel), cloud.x, v, cloud.rho, cloud.m, cloud.h, rho0=1000.0)
