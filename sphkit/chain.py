@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from sphkit.components import KernelCorrection
-from sphkit.jit import njit, njit_parallel, prange
+from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
 from sphkit.kernel_eval import CompiledKernel, as_compiled
 
 
@@ -194,8 +194,9 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
     if chain.from_moments is None:
         raise ValueError("the chain has a correction that is not a MomentCorrection: use its pre-passes")
     dim = chain.kernel.dim
-    value, gradient_factor = chain.kernel.value, chain.kernel.gradient_factor
+    value_and_gradient = chain.kernel.value_and_gradient
     cut = chain.kernel.support_radius_factor
+    parallel_from = PARTICLE_LOOPS_PARALLEL_FROM
     fused, maps = chain.from_moments, chain.apply
     width = max(chain.width, 1)
     gradv = og is not None
@@ -204,6 +205,15 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
     @njit_parallel
     def moment_pass(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float, flags: np.ndarray) -> None:
         n = P.shape[0]
+        cut2 = (cut * h) * (cut * h)
+        # V_j = m_j / rho_j once per particle, not once per pair (n divisions, not nnz)
+        volume = np.empty(n)
+        if n >= parallel_from:
+            for i in prange(n):
+                volume[i] = P[i, om] / P[i, orho]
+        else:
+            for i in range(n):
+                volume[i] = P[i, om] / P[i, orho]
         nchunks = min(n, 256)
         for chunk in prange(nchunks):
             mom = np.empty(16)
@@ -240,11 +250,11 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
                 for k in range(offsets[i], offsets[i + 1]):
                     j = indices[k]
                     rx, ry, rz, r = separation(P, i, j)
-                    if r >= cut * h:
-                        continue  # in the list's skin, outside the support
-                    vj = P[j, om] / P[j, orho]
-                    f = gradient_factor(r, h)
-                    vw = vj * value(r, h)
+                    if rx * rx + ry * ry + rz * rz >= cut2:
+                        continue  # in the list's skin (tested before r is used: no root)
+                    vj = volume[j]
+                    w, f = value_and_gradient(r, h)
+                    vw = vj * w
                     vgx = vj * (f * rx)
                     vgy = vj * (f * ry)
                     vgz = vj * (f * rz)
