@@ -17,12 +17,13 @@ from numba.core.registry import CPUDispatcher
 
 from sphkit.components import Kernel
 from sphkit.errors import ConfigError, Problem
-from sphkit.jit import njit, njit_parallel, prange
+from sphkit.jit import ThreadedLoop, njit, njit_parallel, prange
 
 
 def as_compiled(func: Callable[..., Any]) -> Any:
-    """Return ``func`` compiled with :func:`sphkit.jit.njit` unless it already is."""
-    return func if isinstance(func, CPUDispatcher) else njit(func)
+    """Return ``func`` compiled with :func:`sphkit.jit.njit` unless it already is (a numba
+    dispatcher, or a :class:`~sphkit.jit.ThreadedLoop` from :func:`~sphkit.jit.njit_parallel`)."""
+    return func if isinstance(func, CPUDispatcher | ThreadedLoop) else njit(func)
 
 
 @dataclass(frozen=True)
