@@ -869,9 +869,6 @@ class NeighbourSearch:
         if not force and self._list is not None and self._max_displacement(x) <= 0.5 * self.skin:
             return self._list
         x = _as_positions(x, self.box)
-        # let the old list go before the new one is built (the peak memory of a rebuild:
-        # with no other holder, its arrays are freed here, not after the build)
-        self._list = None
         self._list = build_neighbours(x, self.list_radius, self.box)
         self._reference = x.copy()
         self.builds += 1

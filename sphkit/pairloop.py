@@ -18,8 +18,6 @@ pays nothing, two threads pay a spill buffer of the upper half of the rows.
 
 from __future__ import annotations
 
-import threading
-import weakref
 from typing import Any
 
 import numba
@@ -155,23 +153,15 @@ def pairwise_loop(
         return fastest.max()
 
     # the upper half of the last neighbour list seen (j >= i), derived once per list: the
-    # search returns the same arrays until it rebuilds, as new arrays. The list is held by
-    # weak reference, so its upper half is freed with it (a rebuild then does not hold the
-    # old list's upper half beside the new list); each thread keeps its own.
-    cache = threading.local()
+    # search returns the same arrays until it rebuilds, as new arrays (held here, so the
+    # identity test cannot mistake a new list for the old one)
+    last: list[Any] = [None, None, None]
 
     def rates(P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> float:
-        held = getattr(cache, "held", None)
-        if held is None or held[0]() is not indices or held[1]() is not offsets:
-            def forget(ref: Any) -> None:
-                now = getattr(cache, "held", None)
-                if now is not None and (now[0] is ref or now[1] is ref):
-                    cache.held = None
-
-            cache.held = None
-            cache.held = (weakref.ref(indices, forget), weakref.ref(offsets, forget), upper_half(offsets, indices))
-            held = cache.held
-        upper_offsets, upper_indices = held[2]
+        if last[0] is not indices or last[1] is not offsets:
+            last[0], last[1] = indices, offsets
+            last[2] = upper_half(offsets, indices)
+        upper_offsets, upper_indices = last[2]
         return loop(P, R, upper_offsets, upper_indices, kd, h, max(1, numba.get_num_threads()))
 
     return rates
