@@ -254,8 +254,9 @@ class ThreadedLoop:
     call by the calling thread's numba thread count: serial on one thread.
 
     On one thread the parallel version gains nothing and still pays for its region
-    (start, scheduling, join); compiling it costs about half again what the serial
-    version costs (numba's parallel transforms). Small problems run on one thread
+    (start, scheduling, join); building a small scheme with the parallel versions took
+    about twice as long as with the serial ones (docs/benchmarks.md, "Speed round four":
+    numba's parallel transforms). Small problems run on one thread
     (:func:`threads_for`), so they compile and run only the serial version. Call it from
     Python; compiled code calls :attr:`parallel` or :attr:`serial`."""
 
