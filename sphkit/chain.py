@@ -35,6 +35,7 @@ another order); a test compares the two on random clouds.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -187,10 +188,16 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
     """The fused pre-pass of a chain of :class:`MomentCorrection` s (see the module):
     ``moment_pass(P, offsets, indices, kd, h, flags)`` fills ``kd`` and, when ``og`` is
     given, the velocity gradient ``P[:, og:og + dim*dim]`` (row-major ``dv_a/dx_b``) as the
-    generic pre-passes and velocity-gradient stage would. The sums of a particle are
-    kept in scalars (registers), 28 of them in three dimensions. (A gather loop: visiting
-    every pair once, with the far end's 15 (2D) or 28 (3D) sums in memory, was measured
-    no faster and takes 336 bytes per particle more in 3D; docs/benchmarks.md.)"""
+    generic pre-passes and velocity-gradient stage would.
+
+    A gather loop, each row in three loops that the compiler vectorises: the row's
+    separations, neighbour volumes and velocity differences gathered into buffers, the
+    kernel of the whole row, then the sums (28 of them in three dimensions; the only
+    fast-math flag is reassociation, for these sums: NaN and Inf still propagate). Against
+    one loop over the pairs, this took 0.74x the time in 2D and 0.56x in 3D
+    (docs/benchmarks.md, "Speed round five"). (Visiting every pair once, with the far end's
+    15 (2D) or 28 (3D) sums in memory, was measured no faster than the one loop and takes
+    336 bytes per particle more in 3D.)"""
     if chain.from_moments is None:
         raise ValueError("the chain has a correction that is not a MomentCorrection: use its pre-passes")
     dim = chain.kernel.dim
@@ -202,7 +209,7 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
     gradv = og is not None
     o_g = int(og) if og is not None else 0
 
-    @njit_parallel
+    @njit_parallel(fastmath={"reassoc"})
     def moment_pass(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float, flags: np.ndarray) -> None:
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)
@@ -218,7 +225,46 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
         for chunk in prange(nchunks):
             mom = np.empty(16)
             acc = np.empty(width)
-            for i in range(chunk * n // nchunks, (chunk + 1) * n // nchunks):
+            lo = chunk * n // nchunks
+            hi = (chunk + 1) * n // nchunks
+            # a row's pairs in three loops, each on vector registers: the separations, volumes
+            # and velocity differences (gathers) into row buffers; the kernel of them all (the
+            # square root and the division are most of a pair's cost); the sums (reassociated:
+            # in another order than one pair after another, equal to round-off)
+            longest = 0
+            for i in range(lo, hi):
+                longest = max(longest, offsets[i + 1] - offsets[i])
+            xs = np.empty(longest)
+            ys = np.empty(longest)
+            zs = np.empty(longest)
+            r2s = np.empty(longest)
+            vs = np.empty(longest)
+            ws = np.empty(longest)
+            fs = np.empty(longest)
+            u0s = np.empty(longest)
+            u1s = np.empty(longest)
+            u2s = np.empty(longest)
+            for i in range(lo, hi):
+                k0 = offsets[i]
+                m = offsets[i + 1] - k0
+                for a in range(m):
+                    j = indices[k0 + a]
+                    rx, ry, rz, _r = separation(P, i, j)  # (the root is not used here: not computed)
+                    r2 = rx * rx + ry * ry + rz * rz
+                    xs[a] = rx
+                    ys[a] = ry
+                    zs[a] = rz
+                    r2s[a] = r2
+                    # a pair in the list's skin weighs nothing (a NaN separation still propagates)
+                    vs[a] = 0.0 if r2 >= cut2 else volume[j]
+                    if gradv:
+                        u0s[a] = P[j, ov] - P[i, ov]
+                        if dim > 1:
+                            u1s[a] = P[j, ov + 1] - P[i, ov + 1]
+                        if dim > 2:
+                            u2s[a] = P[j, ov + 2] - P[i, ov + 2]
+                for a in range(m):
+                    ws[a], fs[a] = value_and_gradient(math.sqrt(r2s[a]), h)
                 s = 0.0
                 g0 = 0.0
                 g1 = 0.0
@@ -247,14 +293,13 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
                 e0 = 0.0
                 e1 = 0.0
                 e2 = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    rx, ry, rz, r = separation(P, i, j)
-                    if rx * rx + ry * ry + rz * rz >= cut2:
-                        continue  # in the list's skin (tested before r is used: no root)
-                    vj = volume[j]
-                    w, f = value_and_gradient(r, h)
-                    vw = vj * w
+                for a in range(m):
+                    vj = vs[a]
+                    rx = xs[a]
+                    ry = ys[a]
+                    rz = zs[a]
+                    f = fs[a]
+                    vw = vj * ws[a]
                     vgx = vj * (f * rx)
                     vgy = vj * (f * ry)
                     vgz = vj * (f * rz)
@@ -278,17 +323,17 @@ def make_moment_pass(chain: KernelChain, separation: Any, om: int, orho: int, ov
                         a22 += vgz * -rz
                         b2 += vw * -rz
                     if gradv:
-                        u0 = P[j, ov] - P[i, ov]
+                        u0 = u0s[a]
                         c00 += u0 * vgx
                         e0 += u0 * vw
                         if dim > 1:
-                            u1 = P[j, ov + 1] - P[i, ov + 1]
+                            u1 = u1s[a]
                             c01 += u0 * vgy
                             c10 += u1 * vgx
                             c11 += u1 * vgy
                             e1 += u1 * vw
                         if dim > 2:
-                            u2 = P[j, ov + 2] - P[i, ov + 2]
+                            u2 = u2s[a]
                             c02 += u0 * vgz
                             c12 += u1 * vgz
                             c20 += u2 * vgx
