@@ -100,7 +100,9 @@ t = float(sd['t'])
 a = exact_solution(t)[0]
 print(json.dumps({'file': files[-1], 't': t, 'count': int(sd['count']),
                   'n': int(fluid.get_number_of_particles()),
-                  'max_y': float(fluid.y.max()), 'b_exact': float(1.0 / a)}))
+                  'max_y': float(fluid.y.max()), 'b_exact': float(1.0 / a),
+                  'a_extent': 0.5 * float(fluid.x.max() - fluid.x.min()),
+                  'b_extent': 0.5 * float(fluid.y.max() - fluid.y.min())}))
 """
 
 

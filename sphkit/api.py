@@ -411,7 +411,8 @@ def run_study(
         echo=print if progress else (lambda _text: None),
     )
     if report and run.results:
-        write_report(root, reg, title=study.report.title, claim=study.report.claim)
+        report_of = study.report
+        write_report(root, reg, title=report_of.title, claim=report_of.claim, reference_points=report_of.reference_points)
     return StudyResults(root, run)
 
 

@@ -372,7 +372,9 @@ def study_run(args: argparse.Namespace) -> int:
         )
     if not args.no_report and run.results:
         with warnings_on_stderr():
-            path = write_report(shown, registry, title=study.report.title, claim=study.report.claim)
+            path = write_report(
+                shown, registry, title=study.report.title, claim=study.report.claim, reference_points=study.report.reference_points
+            )
         print(f"report: {path}")
     for r in run.failed:
         print(f"sphkit: {r.case_id} {r.status}: {r.reason}", file=sys.stderr)

@@ -17,11 +17,14 @@ given beside it as the alternative ranking.
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from sphkit.errors import SphkitError
 
 #: The error tolerances of the cheapest-variant table (1 %, 0.5 %, 0.1 %).
 TOLERANCES: tuple[float, ...] = (0.01, 0.005, 0.001)
@@ -243,9 +246,17 @@ def figure(
     return path
 
 
-def section(rows: Iterable[Mapping[str, Any]], error: str, figure_path: Path, references: Sequence[Point] = ()) -> list[str]:
+def section(
+    rows: Iterable[Mapping[str, Any]],
+    error: str,
+    figure_path: Path,
+    references: Sequence[Point] = (),
+    references_note: str = "",
+) -> list[str]:
     """The report's Markdown section: the figure and the cheapest-configuration table (no
-    lines when no row has the error)."""
+    lines when no row has the error); ``references`` (another code's runs, see
+    :func:`read_reference_points`) drawn as crosses and listed, not ranked;
+    ``references_note`` says where they come from (or why there are none)."""
     rows = list(rows)
     pts = points(rows, error)
     if not pts:
@@ -271,6 +282,88 @@ def section(rows: Iterable[Mapping[str, Any]], error: str, figure_path: Path, re
     if best:
         lines += ["", "On the front (worst seed against mean wall time): " + "; ".join(
             f"{p.method} ({p.group}, {p.particles} particles, {p.cost:.3g} s, {_percent(p.error)})" for p in best) + "."]
+    if references:
+        lines += [
+            "",
+            "Another code's runs (the crosses; not ranked, not on the front), each with the cheapest configuration "
+            "here whose worst seed has a smaller error. They were timed in a run of their own, not alternated with "
+            "these cases, and their scheme is that code's own: compare the times roughly.",
+            "",
+            *reference_table(references, error, configs),
+        ]
+    if references_note:
+        lines += ["", references_note]
+    return lines
+
+
+#: The columns a reference-points file must have (besides the error column).
+REFERENCE_COLUMNS: tuple[str, ...] = ("method", "group", "particles", "wall_time")
+
+
+def read_reference_points(path: Path | str, error: str) -> list[Point]:
+    """Another code's runs from a CSV file, as points drawn beside the study's cases.
+
+    The file (``#`` lines are comments, e.g. how the runs were made) has a header with at
+    least the columns ``method``, ``group``, ``particles``, ``wall_time`` (seconds) and
+    ``error`` (the study's error measure, e.g. ``ab_error_extent``); one run per line. A
+    missing column or a value that is not a finite number is an error naming the file,
+    the line and the column."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SphkitError(f"{path}: cannot read the reference points ({exc.strerror or exc})") from None
+    numbered = [(k, line) for k, line in enumerate(text.splitlines(), start=1) if line.strip() and not line.lstrip().startswith("#")]
+    if not numbered:
+        raise SphkitError(f"{path}: no header and no runs (expected the columns {', '.join((*REFERENCE_COLUMNS, error))})")
+    reader = csv.reader([line for _, line in numbered])
+    header = [h.strip() for h in next(reader)]
+    missing = [c for c in (*REFERENCE_COLUMNS, error) if c not in header]
+    if missing:
+        raise SphkitError(
+            f"{path}:{numbered[0][0]}: the header lacks the column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+            f"(expected at least {', '.join((*REFERENCE_COLUMNS, error))}; found {', '.join(header)})"
+        )
+    col = {name: header.index(name) for name in (*REFERENCE_COLUMNS, error)}
+    out = []
+    for (line_no, _), fields in zip(numbered[1:], reader, strict=True):
+        if len(fields) != len(header):
+            raise SphkitError(f"{path}:{line_no}: {len(fields)} values for the {len(header)} columns of the header")
+
+        def number(name: str) -> float:
+            raw = fields[col[name]].strip()
+            try:
+                value = float(raw)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise SphkitError(f"{path}:{line_no}: column {name}: expected a finite number, found {raw!r}") from None
+            return value
+
+        cost, err, particles = number("wall_time"), number(error), number("particles")
+        if cost <= 0.0:
+            raise SphkitError(f"{path}:{line_no}: column wall_time: expected a positive time in seconds, found {cost!r}")
+        if particles < 1 or particles != int(particles):
+            raise SphkitError(f"{path}:{line_no}: column particles: expected a whole number >= 1, found {fields[col['particles']]!r}")
+        out.append(Point(fields[col["method"]].strip(), fields[col["group"]].strip(), int(particles), cost, abs(err)))
+    return out
+
+
+def reference_table(refs: Sequence[Point], error_name: str, configs: Sequence[Configuration] = ()) -> list[str]:
+    """The reference points as a Markdown table, each with the cheapest configuration of
+    ``configs`` whose worst seed is below its error (and that one's cost over its own)."""
+    lines = [
+        f"| code | layout | particles | wall time [s] | \\|{error_name}\\| | cheapest configuration below that error | its mean wall time [s] | time ratio |",
+        "|---|---|---:|---:|---:|---|---:|---:|",
+    ]
+    for p in refs:
+        best = cheapest_configuration(configs, p.error) if configs else None
+        there = (
+            f"{best.method} ({best.group}, {best.particles}): {_percent(best.error_worst)} | {best.cost:.3g} | {best.cost / p.cost:.2f}"
+            if best is not None
+            else "none | | "
+        )
+        lines.append(f"| {p.method} | {p.group} | {p.particles} | {p.cost:.3g} | {_percent(p.error)} | {there} |")
     return lines
 
 

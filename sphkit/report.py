@@ -108,27 +108,48 @@ def _hints(case: _Case, registry: Registry | None) -> ReportHints:
         return ReportHints()
 
 
-def _claim_rules(root: Path, claim: Sequence[Any] | None) -> list[Any]:
-    """The rules to decide: those given (stored for the next ``sphkit report``), else
-    those stored with the results, else none."""
+def _settings(root: Path, claim: Sequence[Any] | None, reference_points: str | None) -> tuple[list[Any], str | None]:
+    """The claim rules to decide and the reference-points file: those given (stored for
+    the next ``sphkit report``), else those stored with the results, else none."""
     settings = root / SETTINGS_FILE
+    stored = read_json(settings) if settings.exists() else {}
     if claim is not None:
         rules = [r if isinstance(r, ClaimRule) else ClaimRule.model_validate(r) for r in claim]
-        write_json(settings, {"claim": [r.model_dump(mode="json") for r in rules]})
-        return rules
-    if settings.exists():
-        stored = read_json(settings).get("claim", [])
-        return [ClaimRule.model_validate(r) for r in stored]
-    return []
+    else:
+        rules = [ClaimRule.model_validate(r) for r in stored.get("claim", [])]
+    refs = reference_points if claim is not None or reference_points is not None else stored.get("reference_points")
+    if claim is not None or reference_points is not None:
+        write_json(settings, {"claim": [r.model_dump(mode="json") for r in rules], "reference_points": refs})
+    return rules, refs
+
+
+def _references(path: str | None, error: str) -> tuple[list[pareto.Point], str]:
+    """The study's reference points (``report.reference_points``) and a line saying where
+    they come from, or why there are none."""
+    if path is None:
+        return [], ""
+    if not Path(path).exists():
+        return [], (
+            f"Reference points: `{path}` (the study's `report.reference_points`) does not exist, so no other code's "
+            "runs are shown; `python benchmarks/pysph_pareto_points.py` makes it where PySPH is installed."
+        )
+    refs = pareto.read_reference_points(path, error)
+    return refs, f"Reference points from `{path}` ({len(refs)} run{'s' if len(refs) != 1 else ''})."
 
 
 def write_report(
-    root: Path, registry: Registry | None = None, title: str | None = None, claim: Sequence[Any] | None = None
+    root: Path,
+    registry: Registry | None = None,
+    title: str | None = None,
+    claim: Sequence[Any] | None = None,
+    reference_points: str | None = None,
 ) -> Path:
     """Write ``report.md`` and its figures for the study results in ``root``.
 
     ``claim`` is the study's ``report.claim`` rules (:class:`~sphkit.study.model.ClaimRule`
     or their mappings); ``None`` decides the rules stored by the last report of ``root``.
+    ``reference_points`` is the study's ``report.reference_points`` (a CSV file of another
+    code's runs, :func:`sphkit.pareto.read_reference_points`), stored the same way.
     """
     import matplotlib  # here, not at the top: matplotlib takes a second to import and only the report needs it
 
@@ -137,7 +158,7 @@ def write_report(
 
     root = Path(root)
     cases = _load(root)
-    rules = _claim_rules(root, claim)
+    rules, reference_file = _settings(root, claim, reference_points)
     figdir = root / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
     study_name = next((c.config.get("study") for c in cases if c.config.get("study")), root.name)
@@ -191,7 +212,8 @@ def write_report(
     if primary:
         rows = [{"variant": c.result.variant, "group": _layout_kind(c), "particles": c.result.n_particles, "case": c.result.case_id,
                  "wall_time": c.result.wall_time, primary: _final_error(c, primary)} for c in cases]
-        lines += ["", *pareto.section(rows, primary, figdir / "pareto.png")]
+        refs, refs_note = _references(reference_file, primary)
+        lines += ["", *pareto.section(rows, primary, figdir / "pareto.png", refs, refs_note)]
     path = root / "report.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
     _remove_stale_figures(figdir, "\n".join(lines))

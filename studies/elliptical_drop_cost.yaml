@@ -83,3 +83,8 @@ outputs:
 
 report:
   title: "The elliptical drop: the cheapest scheme for a given error"
+  # PySPH's runs of the same drop, drawn as crosses on the error-cost figure and listed with
+  # the cheapest configuration here below each one's error. Made, where PySPH is installed, by
+  #   python benchmarks/pysph_pareto_points.py --pysph-python /path/to/pysph-venv/bin/python
+  # (the report says so when the file is not there).
+  reference_points: results/pysph_drop_points.csv

@@ -7,10 +7,12 @@ import itertools
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from sphkit import pareto
+from sphkit.errors import SphkitError
 
 ROWS = [
     {"variant": "standard", "group": "lattice", "particles": 1257, "wall_time": 1.0, "err": 0.02},
@@ -105,3 +107,44 @@ def test_figure_and_section_are_written(tmp_path):
     assert any(line.startswith("| 0.5 % | standard | lattice | 5025 | 1 |") for line in lines)
     assert any("configurations, 3 of them with a seed that did not complete" in line for line in lines)
     assert pareto.section(ROWS, "missing_column", tmp_path / "none.png") == []
+
+
+REFERENCE_CSV = """# another code's runs
+method,group,particles,wall_time,err,steps
+PySPH,lattice,1257,0.5,-0.007,300
+PySPH,lattice,5025,3.0,0.0005,600
+"""
+
+
+def test_reference_points_are_read_with_the_absolute_error_and_listed_beside_the_cheapest_configuration(tmp_path):
+    path = tmp_path / "refs.csv"
+    path.write_text(REFERENCE_CSV)
+    refs = pareto.read_reference_points(path, "err")
+    assert refs == [pareto.Point("PySPH", "lattice", 1257, 0.5, 0.007), pareto.Point("PySPH", "lattice", 5025, 3.0, 0.0005)]
+    lines = pareto.section(ROWS, "err", tmp_path / "s.png", refs, "Reference points from refs.csv (2 runs).")
+    rows = [line for line in lines if line.startswith("| PySPH |")]
+    # below 0.7 %: corrected at 1257 particles (0.6 %, 2 s) is the cheapest, 4 times PySPH's 0.5 s;
+    # below 0.05 % no configuration of ROWS is
+    assert rows[0] == "| PySPH | lattice | 1257 | 0.5 | 0.7 % | corrected (lattice, 1257): 0.6 % | 2 | 4.00 |"
+    assert rows[1].startswith("| PySPH | lattice | 5025 | 3 | 0.05 % | none |")
+    assert lines[-1] == "Reference points from refs.csv (2 runs)."
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("method,group,particles,err\nPySPH,lattice,10,0.1\n", "refs.csv:1: the header lacks the column wall_time"),
+        ("# made by hand\n\nmethod,group,particles,wall_time,err\nPySPH,lattice,10,fast,0.1\n", "refs.csv:4: column wall_time: expected a finite number, found 'fast'"),
+        ("method,group,particles,wall_time,err\nPySPH,lattice,10,1.0,nan\n", "refs.csv:2: column err: expected a finite number, found 'nan'"),
+        ("method,group,particles,wall_time,err\nPySPH,lattice,10.5,1.0,0.1\n", "refs.csv:2: column particles: expected a whole number >= 1"),
+        ("method,group,particles,wall_time,err\nPySPH,lattice,10,0,0.1\n", "refs.csv:2: column wall_time: expected a positive time"),
+        ("method,group,particles,wall_time,err\nPySPH,lattice,10,1.0\n", "refs.csv:2: 4 values for the 5 columns of the header"),
+        ("# nothing\n", "refs.csv: no header and no runs"),
+    ],
+)
+def test_a_bad_reference_file_is_an_error_naming_the_file_line_and_column(tmp_path, text, message):
+    path = tmp_path / "refs.csv"
+    path.write_text(text)
+    with pytest.raises(SphkitError) as info:
+        pareto.read_reference_points(path, "err")
+    assert message in str(info.value)

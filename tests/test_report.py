@@ -158,3 +158,26 @@ def test_no_energy_section_without_energy_accounting(tmp_path):
     _case(tmp_path, "a", 1, 0.01)
     write_report(tmp_path)
     assert "## Energy" not in (tmp_path / "report.md").read_text()
+
+
+def test_reference_points_are_drawn_and_listed_and_a_missing_file_is_said(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the file is relative to the working directory, like outputs.dir
+    root = tmp_path / "results"
+    for variant, err in (("corrected", 0.001), ("standard", 0.05)):
+        config = _case(root, variant, 0, err, kind="lattice") / "config.yaml"
+        config.write_text(config.read_text().replace("{name: elliptical_drop}", "{name: elliptical_drop, layout: {kind: lattice, dx: 0.1}}"))
+    refs = tmp_path / "refs.csv"
+    refs.write_text("method,group,particles,wall_time,ab_error_extent\nPySPH,lattice,100,0.25,0.004\nPySPH,lattice,400,2.0,-0.0005\n")
+    write_report(root, sphkit.build_registry(), claim=[BEATS], reference_points="refs.csv")
+    text = (root / "report.md").read_text()
+    section = text[text.index("## The cheapest scheme for a given error") :]
+    # below 0.4 %: the corrected case (0.1 %, 1 s), four times PySPH's 0.25 s; below 0.05 %: none
+    assert "| PySPH | lattice | 100 | 0.25 | 0.4 % | corrected (lattice, 100): 0.1 % | 1 | 4.00 |" in section
+    assert "| PySPH | lattice | 400 | 2 | 0.05 % | none |" in section
+    assert "Reference points from `refs.csv` (2 runs)." in section
+    # ``sphkit report DIR`` uses the stored file again; without the file the report says so
+    refs.unlink()
+    write_report(root, sphkit.build_registry())
+    text = (root / "report.md").read_text()
+    assert "| PySPH |" not in text and "`refs.csv` (the study's `report.reference_points`) does not exist" in text
+    assert "1. corrected beats standard" in text  # the stored claim rules still decide

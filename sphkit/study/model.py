@@ -373,6 +373,13 @@ class ReportConfig(_Model):
 
     title: str | None = None
     claim: list[ClaimRule] = Field(default_factory=list, description='rules of the section "The paper\'s claim"')
+    reference_points: str | None = Field(
+        None,
+        min_length=1,
+        description="a CSV file of another code's runs (columns method, group, particles, wall_time and the "
+        "study's error, e.g. ab_error_extent), drawn on the error-cost figure; relative to the working "
+        "directory, like outputs.dir. The report says so when the file does not exist.",
+    )
 
 
 # -- sweeps -----------------------------------------------------------------------
