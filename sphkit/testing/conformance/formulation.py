@@ -21,6 +21,12 @@ viscosity, and three kernel chains: the plain kernel, kernel renormalisation
   that velocity;
 - ``formulation.rest``: a periodic lattice of uniform density (and uniform,
   non-zero pressure) at rest stays at rest.
+
+Every check runs in the same periodic box (:data:`BOX`): the clouds lie in its middle,
+away from its sides, so no pair wraps round and their rates are those of a free cloud
+(to round-off), and the lattice of ``formulation.rest`` fills it. One pipeline then
+serves all the checks of a chain, instead of a periodic and a non-periodic one (the
+formulation's loop compiled once, not twice).
 """
 
 from __future__ import annotations
@@ -46,6 +52,8 @@ CHAINS: tuple[tuple[str, tuple[str, ...], int | None], ...] = (
 )
 #: Residuals below this (relative to the sum of the magnitudes of the terms) count as round-off.
 ROUND_OFF = 1e-10
+#: Side of the periodic box of every check (the clouds are about 1 wide, h at most 0.7).
+BOX = 8.0
 
 
 def formulation_behaviour(ctx: Context, formulation: Formulation, example: int | None) -> None:
@@ -93,7 +101,7 @@ def _velocity(cloud: Any, seed: int) -> np.ndarray:
 
 def _momentum(ctx: Context, f: Formulation, spec: Any, chain: list[Component], order: int | None, out: list[float]) -> None:
     cloud = spec.build()
-    pr = probe(ctx, cloud, _velocity(cloud, spec.seed), f, None, chain)
+    pr = probe(ctx, cloud, _velocity(cloud, spec.seed), f, None, chain, box=BOX)
     require(bool(np.all(np.isfinite(pr.R))), "the rates are not finite")
     if pr.fallbacks.sum():
         return  # a fallen-back correction is not the scheme the declaration is about
@@ -109,7 +117,7 @@ def _momentum(ctx: Context, f: Formulation, spec: Any, chain: list[Component], o
 
 def _energy(ctx: Context, f: Formulation, spec: Any, chain: list[Component], order: int | None, out: list[float]) -> None:
     cloud = spec.build()
-    pr = probe(ctx, cloud, _velocity(cloud, spec.seed), f, None, chain)
+    pr = probe(ctx, cloud, _velocity(cloud, spec.seed), f, None, chain, box=BOX)
     require(bool(np.all(np.isfinite(pr.R))), "the rates are not finite")
     if pr.fallbacks.sum():
         return
@@ -128,8 +136,8 @@ def _galilean(ctx: Context, f: Formulation, spec: Any, chain: list[Component], o
     cloud = spec.build()
     v = _velocity(cloud, spec.seed)
     u0 = np.random.default_rng(spec.seed + 1).normal(size=cloud.dim)
-    a = probe(ctx, cloud, v, f, None, chain)
-    b = probe(ctx, cloud, v + u0, f, None, chain)
+    a = probe(ctx, cloud, v, f, None, chain, box=BOX)
+    b = probe(ctx, cloud, v + u0, f, None, chain, box=BOX)
     speed = float(np.abs(v).max() + np.abs(u0).max())
     for name in ("v", "rho"):
         ra, rb = a.rate(name), b.rate(name)
@@ -146,12 +154,13 @@ def _galilean(ctx: Context, f: Formulation, spec: Any, chain: list[Component], o
 
 def _rest(ctx: Context, f: Formulation, dim: int, chain: list[Component]) -> None:
     k = {2: 16, 3: 8}[dim]
-    axes = [(np.arange(k) + 0.5) / k for _ in range(dim)]
+    spacing = BOX / k
+    axes = [(np.arange(k) + 0.5) * spacing for _ in range(dim)]
     x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
     rho = np.full(len(x), 1010.0)  # p > 0 everywhere: a uniform pressure must push nowhere
-    cloud = Cloud(x, np.full(len(x), 1000.0 / len(x)), rho, 1.3 / k, "lattice")
+    cloud = Cloud(x, np.full(len(x), 1000.0 * spacing**dim), rho, 1.3 * spacing, "lattice")
     parts = SchemeParts(ctx.create(BENCH_KERNEL), ctx.create(BENCH_EOS), f, ctx.reg().create("viscosity", "none"), chain)
-    pr = RateProbe(parts, x, np.zeros_like(x), rho, cloud.m, cloud.h, rho0=1000.0, periods=(1.0,) * dim + (0.0,) * (3 - dim))
+    pr = RateProbe(parts, x, np.zeros_like(x), rho, cloud.m, cloud.h, rho0=1000.0, periods=(BOX,) * dim + (0.0,) * (3 - dim))
     p = float(pr.field("p")[0])
     scale = p / 1010.0 / cloud.h  # |grad p / rho| of a pressure p varying over h
     a = float(np.abs(pr.rate("v")).max())
@@ -164,7 +173,7 @@ def _rest(ctx: Context, f: Formulation, dim: int, chain: list[Component]) -> Non
 
 def _fields(ctx: Context, f: Formulation, dim: int, chain: list[Component]) -> None:
     cloud = CloudSpec(dim, "jittered", 120, 1.5, 7).build()
-    pr = probe(ctx, cloud, _velocity(cloud, 7), f, None, chain)
+    pr = probe(ctx, cloud, _velocity(cloud, 7), f, None, chain, box=BOX)
     stage = next(s for s in pr.pipeline.stages if s.provider == f.name)
     problems = stage_discrepancies(stage, pr.layout, pr.buffers)
     require(not problems, "; ".join(problems))
