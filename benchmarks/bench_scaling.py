@@ -3,8 +3,11 @@ in 3D, for the standard and the corrected schemes, with the corrected-to-standar
 
     python benchmarks/bench_scaling.py [--quick]
 
-Each size runs in its own process (so its peak memory is its own): a small case is
-run first to compile (or load from the cache), then the measured case takes a fixed
+Each size runs in its own process (so its peak memory is its own): a case of about 10^4
+particles is run first to compile (or load from the cache) the loops the measured case
+runs (the parallel versions: a smaller warm-up runs on one thread and compiles only the
+serial ones, and the parallel ones were then compiled inside the measured window, their
+compiler's memory counted as the case's), then the measured case takes a fixed
 number of predictor-corrector steps (one rate evaluation each) with a fixed dt on a
 block of fluid with random smooth velocities; the time per step is the mean over the
 steps after the first (neighbour-list rebuilds included as they fall). Memory per
@@ -23,7 +26,13 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def measure(dim: int, n_side: int, scheme: str, steps: int) -> dict:
+#: particles per side of the warm-up case: about 10^4 particles, past the thresholds above
+#: which the pair loops (20,000 listed pairs) and the particle loops (8,000 particles) run
+#: on all threads
+WARM_SIDE = {2: 100, 3: 22}
+
+
+def measure(dim: int, n_side: int, scheme: str, steps: int, warm_side: int | None = None) -> dict:
     sys.path.insert(0, str(HERE))
     import time
 
@@ -31,7 +40,7 @@ def measure(dim: int, n_side: int, scheme: str, steps: int) -> dict:
 
     from sphkit.run.case import build_simulation
 
-    reg, warm = block_case(dim, 6 if dim == 3 else 12, scheme, steps=2)
+    reg, warm = block_case(dim, warm_side or WARM_SIDE[dim], scheme, steps=2)
     sim = build_simulation(warm, reg)
     sim.run(warm.run.t_end, warm.run.output_times)
     rss0, _ = rss_bytes()
@@ -67,10 +76,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="only up to 10^5 (2D) and 10^4 (3D)")
     ap.add_argument("--child", nargs=4, metavar=("DIM", "NSIDE", "SCHEME", "STEPS"), help=argparse.SUPPRESS)
+    ap.add_argument("--warm-side", type=int, default=None, help="particles per side of the warm-up case (default: 100 in 2D, 22 in 3D)")
     args = ap.parse_args()
     if args.child:
         dim, n_side, scheme, steps = args.child
-        print(json.dumps(measure(int(dim), int(n_side), scheme, int(steps))))
+        print(json.dumps(measure(int(dim), int(n_side), scheme, int(steps), args.warm_side)))
         return
     sizes = {2: [100, 316, 1000], 3: [22, 46, 100]}
     if args.quick:
@@ -82,7 +92,8 @@ def main() -> None:
                 n = side**dim
                 steps = max(21, min(200, int(2e7 / (n * 25))))
                 out = subprocess.run(
-                    [sys.executable, __file__, "--child", str(dim), str(side), scheme, str(steps)],
+                    [sys.executable, __file__, "--child", str(dim), str(side), scheme, str(steps),
+                     *(["--warm-side", str(args.warm_side)] if args.warm_side else [])],
                     capture_output=True,
                     text=True,
                     check=True,
