@@ -6,8 +6,8 @@ in 3D, for the standard and the corrected schemes, with the corrected-to-standar
 Each size runs in its own process (so its peak memory is its own): a case of about 10^4
 particles is run first to compile (or load from the cache) the loops the measured case
 runs (the parallel versions: a smaller warm-up runs on one thread and compiles only the
-serial ones, and the parallel ones were then compiled inside the measured window, their
-compiler's memory counted as the case's), then the measured case takes a fixed
+serial ones; measured, this moved the 3D corrected figure at 10^6 particles by 8 bytes
+per particle only), then the measured case takes a fixed
 number of predictor-corrector steps (one rate evaluation each) with a fixed dt on a
 block of fluid with random smooth velocities; the time per step is the mean over the
 steps after the first (neighbour-list rebuilds included as they fall). Memory per

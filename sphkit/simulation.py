@@ -23,6 +23,7 @@ from sphkit.jit import PARALLEL_FROM_PAIRS, njit, njit_parallel, njit_particles,
 from sphkit.neighbours import Box, NeighbourSearch, spatial_order
 from sphkit.output import atomic_write_bytes
 from sphkit.scene import SceneSetup, StateView
+from sphkit.state import Column
 from sphkit.timestep import TimestepControl
 
 
@@ -269,29 +270,30 @@ class Simulation:
     def view(self) -> StateView:
         order = np.argsort(self.ids, kind="stable")
         lay = self.layout
-        P = self.P[order]
         nf = self.n_fluid
+        P = self.P
 
         def part(rows: np.ndarray, initial: StateView | None, walls: StateView | None) -> StateView:
-            extra = {
-                c.name: np.array(rows[:, c.offset] if c.width == 1 else rows[:, c.slice])
-                for c in lay.columns.values()
-                if c.name not in VIEW_FIELDS
-            }
+            # each field copied once, straight from P in the scene's order (not P reordered
+            # whole first: that copy of every column was an extra particle array at the peak)
+            def take(c: Column, vector: bool = False) -> np.ndarray:
+                return P[rows, c.slice] if vector or c.width > 1 else P[rows, c.offset]
+
+            extra = {c.name: take(c) for c in lay.columns.values() if c.name not in VIEW_FIELDS}
             return StateView(
                 t=self.system.t,
-                x=np.array(rows[:, lay["x"].slice]),
-                v=np.array(rows[:, lay["v"].slice]),
-                rho=np.array(rows[:, lay.offset("rho")]),
-                m=np.array(rows[:, lay.offset("m")]),
-                p=np.array(rows[:, lay.offset("p")]),
+                x=take(lay["x"], vector=True),
+                v=take(lay["v"], vector=True),
+                rho=take(lay["rho"]),
+                m=take(lay["m"]),
+                p=take(lay["p"]),
                 initial=initial,
                 walls=walls,
                 fields=extra,
             )
 
-        walls = part(P[nf:], None, None) if P.shape[0] > nf else None
-        return part(P[:nf], self._initial_view, walls)
+        walls = part(order[nf:], None, None) if P.shape[0] > nf else None
+        return part(order[:nf], self._initial_view, walls)
 
     def measure(self, view: StateView) -> dict[str, float]:
         row: dict[str, float] = {"t": view.t}
@@ -456,6 +458,9 @@ class Simulation:
                     return self._stop(outcome, "unstable", grew, loop, wall0)
             if hit or s.t >= loop.next_series - 1e-12 * interval:
                 self.refresh_pressure()
+                # the state is sound here (checked above): the new view replaces the last good
+                # one, which need not be held while it is copied (a particle array less at the peak)
+                outcome.last_good = None
                 view = self.view()
                 row = self.measure(view)
                 row.update(self._energy_columns(loop))
