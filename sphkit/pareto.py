@@ -353,7 +353,7 @@ def reference_table(refs: Sequence[Point], error_name: str, configs: Sequence[Co
     """The reference points as a Markdown table, each with the cheapest configuration of
     ``configs`` whose worst seed is below its error (and that one's cost over its own)."""
     lines = [
-        f"| code | layout | particles | wall time [s] | \\|{error_name}\\| | cheapest configuration below that error | its mean wall time [s] | time ratio |",
+        f"| code | layout | particles | wall time [s] | \\|{error_name}\\| | cheapest configuration below that error | its mean wall time [s] | its time / the code's |",
         "|---|---|---:|---:|---:|---|---:|---:|",
     ]
     for p in refs:
