@@ -231,6 +231,9 @@ class PysphRun:
     b_exact: float
     t: float
     command: list[str] = field(default_factory=list)
+    #: half the extents of the last output, ``(max - min) / 2`` in x and in y
+    a_extent: float = math.nan
+    b_extent: float = math.nan
 
 
 class PysphBench:
@@ -271,10 +274,11 @@ class PysphBench:
         self._scripts[kernel] = cmd
         return cmd
 
-    def run(self, nx: int, kernel: str, threads: int) -> PysphRun:
+    def run(self, nx: int, kernel: str, threads: int, t_end: float = T_END) -> PysphRun:
         out = self.scratch / f"pysph_{kernel}_{nx}"
         shutil.rmtree(out, ignore_errors=True)
-        cmd = [*self.example(kernel), "--openmp", "--nx", str(nx), "-d", str(out), "-q", *self.extra_args]
+        until = [] if t_end == T_END else ["--tf", repr(t_end)]  # (T_END is the example's own tf)
+        cmd = [*self.example(kernel), "--openmp", "--nx", str(nx), *until, "-d", str(out), "-q", *self.extra_args]
         load = loadavg()
         watch = CpuWatch()
         env = dict(self.env, OMP_NUM_THREADS=str(threads))
@@ -296,10 +300,12 @@ class PysphBench:
         setup = float(grab(r"Setup took: ([0-9.eE+-]+) secs"))
         run = float(grab(r"Run took: ([0-9.eE+-]+) secs"))
         final = json.loads(self._py(PYSPH_READER, str(out)).strip().splitlines()[-1])
-        if final["n"] != n or abs(final["t"] - T_END) > 1e-9:
-            raise RuntimeError(f"PySPH final output {final} does not match the run ({n} particles, t = {T_END})")
+        if final["n"] != n or abs(final["t"] - t_end) > 1e-9:
+            raise RuntimeError(f"PySPH final output {final} does not match the run ({n} particles, t = {t_end})")
         timing = Timing(run, setup, others, load)
-        return PysphRun(n, final["count"], timing, final["max_y"], final["b_exact"], final["t"], cmd)
+        return PysphRun(
+            n, final["count"], timing, final["max_y"], final["b_exact"], final["t"], cmd, final["a_extent"], final["b_extent"]
+        )
 
 
 # -- the table ------------------------------------------------------------------------

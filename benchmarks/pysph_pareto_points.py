@@ -27,49 +27,33 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime as _dt
-import json
 import os
-import re
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_pysph_drop import PYSPH_ENV, PYSPH_READER, PysphBench, loadavg  # noqa: E402
+from bench_pysph_drop import PYSPH_ENV, PysphBench  # noqa: E402
 
 T_END = 0.008
 
 COLUMNS = ["method", "group", "particles", "wall_time", "ab_error_extent", "b_error_max_y", "t", "steps", "threads", "load", "command"]
 
 
-def run_one(bench: PysphBench, nx: int, threads: int, scratch: Path) -> dict[str, object]:
-    out = scratch / f"pysph_drop_{nx}"
-    cmd = [*bench.example("cubic_spline"), "--openmp", "--nx", str(nx), "--tf", repr(T_END), "-d", str(out), "-q", "--pfreq", "1000000"]
-    load = loadavg()
-    env = dict(bench.env, OMP_NUM_THREADS=str(threads))
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=scratch)
-    log = proc.stdout + proc.stderr + "".join(f.read_text(errors="replace") for f in sorted(out.glob("*.log")))
-    if proc.returncode != 0:
-        raise SystemExit(f"pysph_pareto_points: PySPH nx={nx} failed ({' '.join(cmd)}):\n{log[-3000:]}")
-    took = re.search(r"Run took: ([0-9.eE+-]+) secs", log)
-    if took is None:
-        raise SystemExit(f"pysph_pareto_points: PySPH's log lacks 'Run took' (nx={nx}):\n{log[-3000:]}")
-    final = json.loads(bench._py(PYSPH_READER, str(out)).strip().splitlines()[-1])
-    if abs(final["t"] - T_END) > 1e-9:
-        raise SystemExit(f"pysph_pareto_points: PySPH's last output is at t = {final['t']}, not {T_END}")
+def run_one(bench: PysphBench, nx: int, threads: int) -> dict[str, object]:
+    run = bench.run(nx, "cubic_spline", threads, t_end=T_END)
     return {
         "method": f"PySPH {bench.version} (WCSPH example)",
         "group": "lattice",
-        "particles": final["n"],
-        "wall_time": float(took.group(1)),
-        "ab_error_extent": final["a_extent"] * final["b_extent"] - 1.0,
-        "b_error_max_y": final["max_y"] / final["b_exact"] - 1.0,
-        "t": final["t"],
-        "steps": final["count"],
+        "particles": run.n,
+        "wall_time": run.timing.wall,
+        "ab_error_extent": run.a_extent * run.b_extent - 1.0,
+        "b_error_max_y": run.max_y / run.b_exact - 1.0,
+        "t": run.t,
+        "steps": run.steps,
         "threads": threads,
-        "load": load,
-        "command": " ".join(cmd),
+        "load": run.timing.load_before,
+        "command": " ".join(run.command),
     }
 
 
@@ -86,10 +70,13 @@ def main(argv: list[str] | None = None) -> int:
     if not python.exists():
         raise SystemExit(f"pysph_pareto_points: {python}: no such interpreter")
     with tempfile.TemporaryDirectory(prefix="sphkit_pysph_points_") as tmp:
-        bench = PysphBench(python, Path(tmp), [])
+        bench = PysphBench(python, Path(tmp), ["--pfreq", "1000000"])
         rows = []
         for nx in args.nx:
-            row = run_one(bench, nx, args.threads, Path(tmp))
+            try:
+                row = run_one(bench, nx, args.threads)
+            except RuntimeError as exc:  # PySPH failed or its output does not match the run
+                raise SystemExit(f"pysph_pareto_points: nx = {nx}: {exc}") from None
             print(
                 f"nx = {nx}: {row['particles']} particles, {row['steps']} steps, {row['wall_time']:.3g} s, "
                 f"ab - 1 = {100 * row['ab_error_extent']:+.3f} %, b error (max y) {100 * row['b_error_max_y']:+.3f} %",

@@ -337,7 +337,7 @@ def read_reference_points(path: Path | str, error: str) -> list[Point]:
             except ValueError:
                 value = math.nan
             if not math.isfinite(value):
-                raise SphkitError(f"{path}:{line_no}: column {name}: expected a finite number, found {raw!r}") from None
+                raise SphkitError(f"{path}:{line_no}: column {name}: expected a finite number, found {raw!r}")
             return value
 
         cost, err, particles = number("wall_time"), number(error), number("particles")
