@@ -36,7 +36,7 @@ import numpy as np
 
 from sphkit.assembly import Pipeline, SchemeParts, assemble
 from sphkit.components import DensityTerm, ForceBoundary, Inviscid, StateCorrection
-from sphkit.jit import njit, njit_parallel, prange
+from sphkit.jit import njit, njit_particles, prange
 from sphkit.kernel_eval import as_compiled
 from sphkit.stages import Buffers
 
@@ -109,7 +109,9 @@ class EnergyMeter:
 
 
 def _internal_sum(e):  # type: ignore[no-untyped-def]
-    @njit_parallel
+    # a loop over particles: on one thread below PARTICLE_LOOPS_PARALLEL_FROM of them, so a
+    # small case compiles only its serial version (the same chunks either way: the same sum)
+    @njit_particles
     def total(P: np.ndarray, orho: int, om: int) -> float:
         n = P.shape[0]
         chunks = max(1, min(n, 64))

@@ -8,6 +8,7 @@ import math
 import time
 import zipfile
 from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -248,14 +249,23 @@ class Simulation:
 
     def _evaluate(self, R: np.ndarray, t: float) -> None:
         b = self._buffers(R, t)
-        self.pipeline.evaluate(b)
+        with self._threads(int(b.indices.size)):
+            self.pipeline.evaluate(b)
         self._approach = b.approach
+
+    def _threads(self, pairs: int | None = None) -> AbstractContextManager[None]:
+        """This simulation's loops on one thread below :data:`PARALLEL_FROM_PAIRS` listed pairs,
+        wherever they are called from (a run, a first evaluation, the energy balance, a hand
+        step): a small case then compiles and runs only the serial versions."""
+        return threads_for(self._listed_pairs() if pairs is None else pairs, PARALLEL_FROM_PAIRS)
 
     def _post_step(self, steps: int) -> None:
         ran = False
         for op in self.pipeline.post_steps:
             if steps % op.every == 0:
-                op.run(self._buffers(self.system.R, self.system.t))
+                b = self._buffers(self.system.R, self.system.t)
+                with self._threads(int(b.indices.size)):
+                    op.run(b)
                 ran = True
         if ran:
             self.system.state_changed()
@@ -312,7 +322,8 @@ class Simulation:
         """The relative energy residual of the scheme's inviscid rates on a perturbed copy of
         the current state (:func:`sphkit.energy.energy_balance`)."""
         b = self._buffers(np.zeros_like(self.system.R), self.system.t)
-        return energy_balance(self.pipeline, self.parts, b, self.setup.rho0, self.setup.walls is not None, self.setup.periods)
+        with self._threads(int(b.indices.size)):
+            return energy_balance(self.pipeline, self.parts, b, self.setup.rho0, self.setup.walls is not None, self.setup.periods)
 
     def _energy_columns(self, loop: _Loop) -> dict[str, float]:
         e = self.energy_parts()
@@ -374,7 +385,7 @@ class Simulation:
         outcome.snapshots.append((0.0, view0))
         outcome.last_good = view0
         outcome.summary["energy_balance"] = self.initial_energy_balance
-        with threads_for(self._listed_pairs(), PARALLEL_FROM_PAIRS), CoreShare() as cores:
+        with self._threads(), CoreShare() as cores:
             return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint, cores)
 
     def resume(
@@ -391,7 +402,7 @@ class Simulation:
         loop, outcome = self._load_checkpoint(Path(path))
         if checkpoint is not None:
             loop.next_checkpoint = max(loop.next_checkpoint, self.system.t + 1e-300)
-        with threads_for(self._listed_pairs(), PARALLEL_FROM_PAIRS), CoreShare() as cores:
+        with self._threads(), CoreShare() as cores:
             return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint, cores)
 
     def _loop(
