@@ -4,6 +4,13 @@ import os
 # side: sleeping OpenMP workers suit that best (see sphkit.jit.WAIT_POLICY). Set before
 # numba starts its threads; subprocesses the tests start inherit it.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# Every simulation and rate probe of the suite runs its loops on one thread (a case below
+# sphkit.jit.PARALLEL_FROM_PAIRS listed pairs does so anyway), so the suite compiles the
+# serial version of each loop and not also the parallel one: numba's compilation is most
+# of the suite's time, and a parallel loop takes about twice a serial one's. The parallel
+# versions are checked against the serial ones where a test asks for them explicitly
+# (tests/test_pairloop.py, tests/test_neighbours.py); two workers share the two cores.
+os.environ.setdefault("SPHKIT_PARALLEL_FROM_PAIRS", str(2**62))
 
 import pytest
 from hypothesis import HealthCheck, settings

@@ -56,12 +56,26 @@ def test_the_upper_half_lists_every_pair_once_with_the_particle_itself():
 
 
 @pytest.mark.parametrize("scheme", sorted(SCHEMES))
-def test_one_and_two_threads_give_the_same_rates(registry, scheme):
+def test_one_and_two_threads_give_the_same_rates(registry, scheme, monkeypatch):
     """The chunks of a two-thread evaluation meet in the spill buffers: the sums are those
     of one thread up to their order."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two numba threads")
+    import sphkit.jit
+    import sphkit.simulation
+
     _, sim = _simulation(registry, scheme)
+    # the drop is smaller than a simulation's threshold for threads (and the suite raises
+    # it): the parallel loops only on request, and a record that they ran
+    monkeypatch.setattr(sphkit.simulation, "PARALLEL_FROM_PAIRS", 0)
+    seen: list[int] = []
+    call = sphkit.jit.ThreadedLoop.__call__
+
+    def recording(loop, *args):
+        seen.append(numba.get_num_threads())
+        return call(loop, *args)
+
+    monkeypatch.setattr(sphkit.jit.ThreadedLoop, "__call__", recording)
     rng = np.random.default_rng(1)
     dim, lay = sim.dim, sim.layout
     ov, orho = lay.offset("v"), lay.offset("rho")
@@ -74,6 +88,9 @@ def test_one_and_two_threads_give_the_same_rates(registry, scheme):
             numba.set_num_threads(threads)
             sim.system.state_changed()
             rates.append(sim.system.evaluate().copy())
+            if threads == 2:
+                assert 2 in seen, "the two-thread evaluation ran no parallel loop"
+            seen.clear()
     finally:
         numba.set_num_threads(before)
     one, two = rates
