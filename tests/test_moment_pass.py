@@ -49,10 +49,11 @@ def test_fused_pass_reproduces_the_generic_chain(registry, cloud, combination):
     fused_gradv = probe.field("gradv").copy()
     nl = probe.neighbours
     kd = pipeline.chain.allocate(len(probe.P))
-    generic_fallbacks = pipeline.chain.run_prepasses(probe.P, nl.offsets, nl.indices, kd, probe.h)
     buffers = probe.buffers
     buffers.kd = kd
-    gradient_stage(pipeline.context, (), ()).run(buffers)
+    with probe.threads():  # the version of the generic loops the probe's size calls for
+        generic_fallbacks = pipeline.chain.run_prepasses(probe.P, nl.offsets, nl.indices, kd, probe.h)
+        gradient_stage(pipeline.context, (), ()).run(buffers)
     generic_gradv = probe.field("gradv")
     # round-off: the sums are the same, taken in another order
     scale_kd = np.abs(kd).max(axis=0) + 1e-300
@@ -105,5 +106,6 @@ def test_fused_and_generic_rates_agree_on_a_lattice_block(registry, dim):
     probe = RateProbe(parts, x, v, rho, m, 0.13, rho0=1000.0)
     nl = probe.neighbours
     kd = probe.pipeline.chain.allocate(len(x))
-    probe.pipeline.chain.run_prepasses(probe.P, nl.offsets, nl.indices, kd, probe.h)
+    with probe.threads():
+        probe.pipeline.chain.run_prepasses(probe.P, nl.offsets, nl.indices, kd, probe.h)
     np.testing.assert_allclose(probe.kd, kd, rtol=1e-10, atol=1e-12 * np.abs(kd).max())

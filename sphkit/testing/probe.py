@@ -74,7 +74,7 @@ class RateProbe:
             P, self._R, self.neighbours.offsets, self.neighbours.indices, self.kd, self.h, self.fallbacks
         )
         if self.pipeline.initialise is not None:  # the formulation's initial values of its own fields
-            with self._threads():
+            with self.threads():
                 self.pipeline.stages[0].run(self.buffers)  # p and c from the EOS first
             self.pipeline.initialise(P)
         # The stages before the first one that writes a rate (EOS, kernel corrections,
@@ -83,20 +83,22 @@ class RateProbe:
         # corrections then never compiles a formulation loop.
         stages = list(self.pipeline.stages)
         first = next((k for k, s in enumerate(stages) if any(w.endswith("/dt") for w in s.writes)), len(stages))
-        with self._threads():
+        with self.threads():
             for stage in stages[:first]:
                 stage.run(self.buffers)
         self._pending = stages[first:]
         self._later = {w for s in self._pending for w in s.writes}
 
-    def _threads(self):  # type: ignore[no-untyped-def]
-        # as a simulation runs its loops: on one thread below PARALLEL_FROM_PAIRS listed pairs
+    def threads(self):  # type: ignore[no-untyped-def]
+        """The thread count a simulation of this cloud would run its loops on (one thread
+        below ``PARALLEL_FROM_PAIRS`` listed pairs), as a context: for loops of the pipeline
+        a test calls itself (so that it compiles the same version of them as the probe)."""
         return threads_for(int(self.neighbours.indices.size), PARALLEL_FROM_PAIRS)
 
     def evaluate(self) -> None:
         """Run the stages not yet run (the formulation and after); a no-op once done."""
         pending, self._pending = self._pending, []
-        with self._threads():
+        with self.threads():
             for stage in pending:
                 stage.run(self.buffers)
 
@@ -125,7 +127,7 @@ class RateProbe:
         nnz = nl.indices.size
         w = np.empty(nnz)
         g = np.empty((nnz, 3))
-        with self._threads():
+        with self.threads():
             self.pipeline.chain.pair_values(self.P, nl.offsets, nl.indices, self.kd, self.h, w, g)
         i = np.repeat(np.arange(nl.offsets.size - 1), np.diff(nl.offsets))
         return i, nl.indices.astype(np.int64), w, g
