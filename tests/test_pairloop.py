@@ -7,6 +7,8 @@ import numba
 import numpy as np
 import pytest
 
+import sphkit.jit
+import sphkit.simulation
 from sphkit.jit import ParticleLoop, njit_particles, prange
 from sphkit.neighbours import build_neighbours
 from sphkit.pairloop import upper_half
@@ -61,9 +63,6 @@ def test_one_and_two_threads_give_the_same_rates(registry, scheme, monkeypatch):
     of one thread up to their order."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two numba threads")
-    import sphkit.jit
-    import sphkit.simulation
-
     _, sim = _simulation(registry, scheme)
     # the drop is smaller than a simulation's threshold for threads (and the suite raises
     # it): the parallel loops only on request, and a record that they ran
