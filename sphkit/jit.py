@@ -22,7 +22,7 @@ import hashlib
 import os
 import types
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from typing import Any, TypeVar
 
 import numba
@@ -339,3 +339,10 @@ def threads_for(work: int, threshold: int | None = None) -> Iterator[None]:
         yield
     finally:
         numba.set_num_threads(threads)
+
+
+def threads_for_pairs(pairs: int) -> AbstractContextManager[None]:
+    """The threads a scheme's loops run on for a neighbour list of ``pairs`` listed pairs:
+    one below :data:`PARALLEL_FROM_PAIRS` (read at each call), else the calling thread's
+    count. The one choice of simulations, rate probes and stage checks alike."""
+    return threads_for(pairs, PARALLEL_FROM_PAIRS)

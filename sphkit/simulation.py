@@ -20,7 +20,7 @@ from sphkit.energy import EnergyMeter, EnergyParts, energy_balance
 from sphkit.errors import SphkitError
 from sphkit.integrate import System, restore_stepper, stepper_state
 from sphkit.cores import CoreShare
-from sphkit.jit import PARALLEL_FROM_PAIRS, njit, njit_parallel, njit_particles, prange, threads_for
+from sphkit.jit import njit, njit_parallel, njit_particles, prange, threads_for_pairs
 from sphkit.neighbours import Box, NeighbourSearch, spatial_order
 from sphkit.output import atomic_write_bytes
 from sphkit.scene import SceneSetup, StateView
@@ -254,10 +254,10 @@ class Simulation:
         self._approach = b.approach
 
     def _threads(self, pairs: int | None = None) -> AbstractContextManager[None]:
-        """This simulation's loops on one thread below :data:`PARALLEL_FROM_PAIRS` listed pairs,
-        wherever they are called from (a run, a first evaluation, the energy balance, a hand
-        step): a small case then compiles and runs only the serial versions."""
-        return threads_for(self._listed_pairs() if pairs is None else pairs, PARALLEL_FROM_PAIRS)
+        """This simulation's loops on one thread below ``sphkit.jit.PARALLEL_FROM_PAIRS`` listed
+        pairs, wherever they are called from (a run, a first evaluation, the energy balance, a
+        hand step): a small case then compiles and runs only the serial versions."""
+        return threads_for_pairs(self._listed_pairs() if pairs is None else pairs)
 
     def _post_step(self, steps: int) -> None:
         ran = False

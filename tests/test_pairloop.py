@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import sphkit.jit
-import sphkit.simulation
 from sphkit.jit import ParticleLoop, njit_particles, prange
 from sphkit.neighbours import build_neighbours
 from sphkit.pairloop import upper_half
@@ -66,7 +65,7 @@ def test_one_and_two_threads_give_the_same_rates(registry, scheme, monkeypatch):
     _, sim = _simulation(registry, scheme)
     # the drop is smaller than a simulation's threshold for threads (and the suite raises
     # it): the parallel loops only on request, and a record that they ran
-    monkeypatch.setattr(sphkit.simulation, "PARALLEL_FROM_PAIRS", 0)
+    monkeypatch.setattr(sphkit.jit, "PARALLEL_FROM_PAIRS", 0)
     seen: list[int] = []
     call = sphkit.jit.ThreadedLoop.__call__
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from sphkit.assembly import Buffers, Pipeline, SchemeParts, assemble
-from sphkit.jit import PARALLEL_FROM_PAIRS, threads_for
+from sphkit.jit import threads_for_pairs
 from sphkit.neighbours import Box, build_neighbours
 from sphkit.state import Layout
 
@@ -93,7 +93,7 @@ class RateProbe:
         """The thread count a simulation of this cloud would run its loops on (one thread
         below ``PARALLEL_FROM_PAIRS`` listed pairs), as a context: for loops of the pipeline
         a test calls itself (so that it compiles the same version of them as the probe)."""
-        return threads_for(int(self.neighbours.indices.size), PARALLEL_FROM_PAIRS)
+        return threads_for_pairs(int(self.neighbours.indices.size))
 
     def evaluate(self) -> None:
         """Run the stages not yet run (the formulation and after); a no-op once done."""

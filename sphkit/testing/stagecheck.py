@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sphkit.components import rate
-from sphkit.jit import PARALLEL_FROM_PAIRS, threads_for
+from sphkit.jit import threads_for_pairs
 from sphkit.stages import Buffers, PostStep, Stage
 from sphkit.state import Layout
 
@@ -46,8 +46,7 @@ def _outputs(b: Buffers) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _run(step: Stage | PostStep, b: Buffers) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    # on the threads a simulation would run the stage on (one below PARALLEL_FROM_PAIRS pairs)
-    with threads_for(int(b.indices.size), PARALLEL_FROM_PAIRS):
+    with threads_for_pairs(int(b.indices.size)):  # as a simulation would run the stage
         step.run(b)
     return _outputs(b)
 
