@@ -30,18 +30,15 @@ list), rebuilding only when some particle has moved more than half the skin.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
 from sphkit.errors import ConfigError, NumericalError, Problem
-from sphkit.jit import PARALLEL_FROM, njit, njit_parallel, njit_particles, prange
+from sphkit.jit import njit, njit_parallel, njit_particles, prange, threads_for
 
 __all__ = [
     "Box",
@@ -68,10 +65,6 @@ _MAX_BLOCKS = 4096
 #: all lie in one dense cluster) go to different threads. Any odd number is a
 #: bijection modulo the power-of-two block count.
 _BLOCK_SPREAD = 0x9E3779B1
-#: Fewer particles than this are searched on one thread: starting a parallel
-#: region costs more than it saves then (and far more on a busy machine, where
-#: a worker may wait a whole time slice at each barrier).
-_PARALLEL_FROM = PARALLEL_FROM
 _MAX_PARTICLES = np.iinfo(np.int32).max
 _DIMENSIONS = (1, 2, 3)
 
@@ -337,24 +330,6 @@ def _make_grid(x: np.ndarray, cell_size: float, box: Box | None) -> _Grid:
     lo = np.where(periodic & (ncell < 3), 0, -1).astype(np.int64)
     hi = np.where(periodic & (ncell == 1), 0, 1).astype(np.int64)
     return _Grid(lower, inv_size, ncell, strides, periodic, lengths, lo, hi)
-
-
-def _threads_for(n: int) -> Iterator[None]:
-    """One thread for the compiled passes over ``n < _PARALLEL_FROM`` particles (see :func:`sphkit.jit.threads_for`)."""
-    return _threads_at(n, _PARALLEL_FROM)
-
-
-@contextlib.contextmanager
-def _threads_at(n: int, threshold: int) -> Iterator[None]:
-    if n >= threshold:
-        yield
-        return
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(threads)
 
 
 def _block_count(n: int) -> int:
@@ -675,7 +650,7 @@ def build_neighbours(x: np.ndarray, radius: float, box: Box | None = None) -> Ne
     _check_periodic_lengths(box, radius, "search radius")
     if len(x) == 0:
         return NeighbourList(np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int32), radius)
-    with _threads_for(len(x)):
+    with threads_for(len(x)):
         offsets, indices = _cell_list(x, radius, box)
     return NeighbourList(offsets, indices, radius)
 
@@ -775,7 +750,7 @@ def spatial_order(x: np.ndarray, cell_size: float, box: Box | None = None) -> np
     grid = _make_grid(x, cell_size, box)
     bits = 63 // x.shape[1]
     shift = max(0, int(grid.ncell.max() - 1).bit_length() - bits)
-    with _threads_for(len(x)):
+    with threads_for(len(x)):
         keys = _morton_keys(x, grid.lower, grid.inv_size, grid.ncell, grid.periodic, grid.lengths, shift)
     return np.argsort(keys, kind="stable").astype(np.int64)
 

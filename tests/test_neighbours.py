@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphkit.errors import ConfigError, NumericalError
+from sphkit.jit import PARALLEL_FROM
 from sphkit.neighbours import (
-    _PARALLEL_FROM,
     Box,
     NeighbourList,
     NeighbourSearch,
@@ -135,7 +135,7 @@ def test_every_row_holds_itself_and_the_relation_is_symmetric(scene: Scene) -> N
 
 
 @settings(max_examples=8, deadline=None)
-@given(scenes(min_n=_PARALLEL_FROM, max_n=_PARALLEL_FROM + 1000, kinds=("uniform", "clustered", "duplicates")))
+@given(scenes(min_n=PARALLEL_FROM, max_n=PARALLEL_FROM + 1000, kinds=("uniform", "clustered", "duplicates")))
 def test_large_clouds_searched_in_parallel_match_and_do_not_depend_on_the_thread_count(scene: Scene) -> None:
     threads = numba.get_num_threads()
     parallel = build_neighbours(scene.x, scene.radius, scene.box)
