@@ -196,6 +196,29 @@ def table(configs: Sequence[Configuration], error_name: str, tolerances: Sequenc
     return lines
 
 
+def agreement(configs: Sequence[Configuration], other: Sequence[Configuration], other_name: str, tolerances: Sequence[float] = TOLERANCES) -> str:
+    """A sentence: at which tolerances the cheapest configuration on every seed is the same
+    by the other measure (``other``, the configurations by ``other_name``) as by the
+    ranking's (``configs``), and what it is instead where it is not."""
+
+    def name(c: Configuration | None) -> str:
+        return "none" if c is None else f"{c.method} ({c.group}, {c.particles})"
+
+    same, differ = [], []
+    for tol in tolerances:
+        a, b = cheapest_configuration(configs, tol), cheapest_configuration(other, tol)
+        key_a = None if a is None else (a.method, a.group, a.particles)
+        key_b = None if b is None else (b.method, b.group, b.particles)
+        if key_a == key_b:
+            same.append(_percent(tol))
+        else:
+            differ.append(f"below {_percent(tol)} {name(b)} instead of {name(a)}")
+    if not differ:
+        return f"By |{other_name}| every answer is the same."
+    text = f"By |{other_name}| the answer differs: " + "; ".join(differ) + "."
+    return text + (f" The same below {', '.join(same)}." if same else "")
+
+
 def figure(
     pts: Sequence[Point],
     path: Path,
@@ -252,11 +275,14 @@ def section(
     figure_path: Path,
     references: Sequence[Point] = (),
     references_note: str = "",
+    alternatives: Sequence[str] = (),
 ) -> list[str]:
     """The report's Markdown section: the figure and the cheapest-configuration table (no
     lines when no row has the error); ``references`` (another code's runs, see
     :func:`read_reference_points`) drawn as crosses and listed, not ranked;
-    ``references_note`` says where they come from (or why there are none)."""
+    ``references_note`` says where they come from (or why there are none);
+    ``alternatives``, other measures of the same error (columns of the rows): the table
+    again by each, not ranked, with what differs from the ranking's answers."""
     rows = list(rows)
     pts = points(rows, error)
     if not pts:
@@ -282,6 +308,18 @@ def section(
     if best:
         lines += ["", "On the front (worst seed against mean wall time): " + "; ".join(
             f"{p.method} ({p.group}, {p.particles} particles, {p.cost:.3g} s, {_percent(p.error)})" for p in best) + "."]
+    for alt in alternatives:
+        alt_configs = configurations(rows, alt)
+        if not any(c.completed for c in alt_configs):
+            continue
+        lines += [
+            "",
+            f"The same runs by |{alt}|, another measure of the same error (the ranking above is by |{error}|):",
+            "",
+            *table(alt_configs, alt),
+            "",
+            agreement(configs, alt_configs, alt),
+        ]
     if references:
         lines += [
             "",

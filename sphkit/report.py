@@ -176,7 +176,7 @@ def write_report(
 
     hints = _hints(cases[0], registry)
     primary = hints.primary_error
-    alternatives = _alternatives(primary, rules)
+    alternatives = _alternatives(primary, hints.alternative_errors, rules)
     groups: dict[str, list[_Case]] = defaultdict(list)
     for c in cases:
         groups[c.group].append(c)
@@ -211,9 +211,9 @@ def write_report(
     # -- the cheapest scheme for a given error (sphkit.pareto) --------------------------
     if primary:
         rows = [{"variant": c.result.variant, "group": _layout_kind(c), "particles": c.result.n_particles, "case": c.result.case_id,
-                 "wall_time": c.result.wall_time, primary: _final_error(c, primary)} for c in cases]
+                 "wall_time": c.result.wall_time, **{m: _final_error(c, m) for m in (primary, *alternatives)}} for c in cases]
         refs, refs_note = _references(reference_file, primary)
-        lines += ["", *pareto.section(rows, primary, figdir / "pareto.png", refs, refs_note)]
+        lines += ["", *pareto.section(rows, primary, figdir / "pareto.png", refs, refs_note, alternatives)]
     path = root / "report.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
     _remove_stale_figures(figdir, "\n".join(lines))
@@ -228,9 +228,10 @@ def _remove_stale_figures(figdir: Path, text: str) -> None:
             png.unlink(missing_ok=True)
 
 
-def _alternatives(primary: str | None, rules: Sequence[Any]) -> list[str]:
-    """The other measures of the primary error the claim rules name (``also``)."""
-    out: list[str] = []
+def _alternatives(primary: str | None, declared: Sequence[str], rules: Sequence[Any]) -> list[str]:
+    """The other measures of the primary error: those the scene declares
+    (``ReportHints.alternative_errors``), then those the claim rules name (``also``)."""
+    out: list[str] = [m for m in dict.fromkeys(declared) if m != primary]
     for rule in rules:
         if rule.measure == primary:
             out += [m for m in rule.also if m not in out and m != primary]

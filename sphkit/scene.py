@@ -17,6 +17,10 @@ class ReportHints:
     primary_error
         The metric column (or ``summarise`` result) that measures a case's error
         (tables, speed-against-error plots).
+    alternative_errors
+        Other measures of the same error (e.g. the drop's axes from extents and from
+        second moments): the report ranks by ``primary_error`` and gives every ranking
+        and cheapest-scheme table again by each of these, saying where they differ.
     series
         Figures of time series: ``(title, columns, reference_columns)``; each
         column is plotted per variant, each reference column once, dashed.
@@ -26,6 +30,7 @@ class ReportHints:
     """
 
     primary_error: str | None = None
+    alternative_errors: tuple[str, ...] = ()
     series: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = ()
     #: The time-series column plotted against time beside the initial particles (the
     #: paper's Figure 1); default ``primary_error`` (set it when that is a whole-run summary).

@@ -109,6 +109,36 @@ def test_figure_and_section_are_written(tmp_path):
     assert pareto.section(ROWS, "missing_column", tmp_path / "none.png") == []
 
 
+TWO_MEASURES = [
+    # "ext" ranks; by "fit" the cheap corrected run is far worse and the dear one better
+    {"variant": "standard", "group": "lattice", "particles": 1257, "wall_time": 1.0, "ext": 0.09, "fit": 0.08},
+    {"variant": "corrected", "group": "lattice", "particles": 1257, "wall_time": 2.0, "ext": 0.004, "fit": 0.03},
+    {"variant": "corrected", "group": "lattice", "particles": 5025, "wall_time": 9.0, "ext": 0.006, "fit": 0.0005},
+]
+
+
+def test_the_section_gives_the_table_again_by_each_alternative_measure_and_says_where_the_answer_differs(tmp_path):
+    lines = pareto.section(TWO_MEASURES, "ext", tmp_path / "s.png", alternatives=("fit",))
+    text = "\n".join(lines)
+    # the ranking's table, by ext: corrected on 1257 below 1 % and 0.5 %, none below 0.1 %
+    assert "| 1 % | corrected | lattice | 1257 | 1 | 2 | 0.4 % |" in text
+    assert "| 0.5 % | corrected | lattice | 1257 | 1 | 2 | 0.4 % |" in text
+    # the same runs by fit: corrected on 5025 everywhere, 0.1 % reached
+    assert "The same runs by |fit|, another measure of the same error (the ranking above is by |ext|):" in text
+    assert "| 0.1 % | corrected | lattice | 5025 | 1 | 9 | 0.05 % |" in text
+    sentence = next(line for line in lines if line.startswith("By |fit|"))
+    assert sentence == (
+        "By |fit| the answer differs: below 1 % corrected (lattice, 5025) instead of corrected (lattice, 1257); "
+        "below 0.5 % corrected (lattice, 5025) instead of corrected (lattice, 1257); "
+        "below 0.1 % corrected (lattice, 5025) instead of none."
+    )
+    # a measure that gives the same answers says so; one that no row has adds nothing
+    halved = [dict(r, fit=r["ext"] / 2) for r in TWO_MEASURES]
+    assert "By |fit| every answer is the same." in pareto.section(halved, "ext", tmp_path / "t.png", alternatives=("fit",))
+    absent = pareto.section(TWO_MEASURES, "ext", tmp_path / "u.png", alternatives=("absent",))
+    assert not any("absent" in line for line in absent) and len(absent) == len(pareto.section(TWO_MEASURES, "ext", tmp_path / "w.png"))
+
+
 REFERENCE_CSV = """# another code's runs
 method,group,particles,wall_time,err,steps
 PySPH,lattice,1257,0.5,-0.007,300

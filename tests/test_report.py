@@ -154,6 +154,23 @@ def test_the_report_states_the_rules_verdicts_statistics_and_energy(study_dir):
     assert claim.splitlines()[4] in (study_dir / "report.md").read_text()
 
 
+def test_without_claim_rules_the_scenes_declared_alternative_measure_is_reported_beside_the_primary(tmp_path):
+    # a study without rules (like the cost study): the drop declares ab_error_fit, so the
+    # rankings and the cheapest-scheme table come again by it, and here they differ
+    for variant, err, fit in (("corrected", 0.004, 0.03), ("standard", 0.05, 0.002)):
+        config = _case(tmp_path, variant, 0, err, fit=fit, kind="lattice") / "config.yaml"
+        config.write_text(config.read_text().replace("{name: elliptical_drop}", "{name: elliptical_drop, layout: {kind: lattice, dx: 0.1}}"))
+    write_report(tmp_path, sphkit.build_registry())
+    text = (tmp_path / "report.md").read_text()
+    assert "each ranking is shown again by |ab_error_fit|" in text
+    group = text[text.index("## scene.layout") : text.index("## Speed against error")]
+    assert "By |ab_error_fit|: standard" in group and "(a different order)" in group
+    cheapest = text[text.index("## The cheapest scheme for a given error") :]
+    assert "The same runs by |ab_error_fit|, another measure of the same error (the ranking above is by |ab_error_extent|):" in cheapest
+    assert "| 0.5 % | corrected | lattice | 100 | 1 | 1 | 0.4 % |" in cheapest
+    assert "below 0.5 % standard (lattice, 100) instead of corrected (lattice, 100)" in cheapest
+
+
 def test_no_energy_section_without_energy_accounting(tmp_path):
     _case(tmp_path, "a", 1, 0.01)
     write_report(tmp_path)

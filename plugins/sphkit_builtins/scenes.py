@@ -106,6 +106,7 @@ class EllipticalDrop(Scene):
 
         hints = ReportHints(
             primary_error="ab_error_extent",
+            alternative_errors=("ab_error_fit",),
             series=(
                 ("error of the product ab against the exact value (extents, fit)", ("ab_error_extent", "ab_error_fit"), ()),
                 ("semi-axis b (along y)", ("b",), ("b_exact",)),
