@@ -46,16 +46,51 @@ from sphkit.run.case import build_simulation  # noqa: E402
 
 
 def stand_ins(dim: int, value_and_gradient, cut: float, ox: int, ov: int, om: int, orho: int):
-    """The two stand-ins for the moment pass (2D: the block of ``_common.py``)."""
+    """The three stand-ins for the moment pass (2D: the block of ``_common.py``)."""
     if dim != 2:
         raise SystemExit("bench_corrected_floor: the stand-ins are written for --dim 2")
+
+    @numba.njit(inline="always")
+    def volumes(P):
+        # V_j = m_j / rho_j once per particle, as the moment pass does
+        volume = np.empty(P.shape[0])
+        for i in range(P.shape[0]):
+            volume[i] = P[i, om] / P[i, orho]
+        return volume
+
+    @numba.njit(inline="always")
+    def row_buffers(longest):
+        # xs, ys, r2s, vs, u0s, u1s, ws, fs of the longest row
+        return (np.empty(longest), np.empty(longest), np.empty(longest), np.empty(longest),
+                np.empty(longest), np.empty(longest), np.empty(longest), np.empty(longest))
+
+    @numba.njit(inline="always")
+    def row_with_kernel(P, indices, volume, i, k0, m, h, cut2, xs, ys, r2s, vs, u0s, u1s, ws, fs):
+        # the moment pass's first two loops of a row: the gathers (separations, volumes, 0 in
+        # the skin, velocity differences) into row buffers, then the kernel of the row (the
+        # form in which the compiler vectorises the square roots)
+        xi = P[i, ox]
+        yi = P[i, ox + 1]
+        ui = P[i, ov]
+        wi = P[i, ov + 1]
+        for a in range(m):
+            j = indices[k0 + a]
+            rx = xi - P[j, ox]
+            ry = yi - P[j, ox + 1]
+            r2 = rx * rx + ry * ry
+            xs[a] = rx
+            ys[a] = ry
+            r2s[a] = r2
+            vs[a] = 0.0 if r2 >= cut2 else volume[j]
+            u0s[a] = P[j, ov] - ui
+            u1s[a] = P[j, ov + 1] - wi
+        for a in range(m):
+            ws[a], fs[a] = value_and_gradient(math.sqrt(r2s[a]), h)
 
     @numba.njit(parallel=True, fastmath={"reassoc"})
     def gather(P, offsets, indices, out):
         n = P.shape[0]
-        volume = np.empty(n)
-        for i in range(n):
-            volume[i] = P[i, om] / P[i, orho]
+        volume = volumes(P)
         nchunks = min(n, 256)
         for chunk in numba.prange(nchunks):
             for i in range(chunk * n // nchunks, (chunk + 1) * n // nchunks):
@@ -84,13 +119,10 @@ def stand_ins(dim: int, value_and_gradient, cut: float, ox: int, ov: int, om: in
 
     @numba.njit(parallel=True, fastmath={"reassoc"})
     def gather_kernel(P, offsets, indices, h, out):
-        # in the moment pass's three loops per row (gathers into row buffers, the kernel of
-        # the row, the sums), the form in which the compiler vectorises the square roots
+        # the moment pass's three loops per row: gathers, kernel, sums
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)
-        volume = np.empty(n)
-        for i in range(n):
-            volume[i] = P[i, om] / P[i, orho]
+        volume = volumes(P)
         nchunks = min(n, 256)
         for chunk in numba.prange(nchunks):
             lo = chunk * n // nchunks
@@ -98,34 +130,11 @@ def stand_ins(dim: int, value_and_gradient, cut: float, ox: int, ov: int, om: in
             longest = 0
             for i in range(lo, hi):
                 longest = max(longest, offsets[i + 1] - offsets[i])
-            xs = np.empty(longest)
-            ys = np.empty(longest)
-            r2s = np.empty(longest)
-            vs = np.empty(longest)
-            u0s = np.empty(longest)
-            u1s = np.empty(longest)
-            ws = np.empty(longest)
-            fs = np.empty(longest)
+            xs, ys, r2s, vs, u0s, u1s, ws, fs = row_buffers(longest)
             for i in range(lo, hi):
                 k0 = offsets[i]
                 m = offsets[i + 1] - k0
-                xi = P[i, ox]
-                yi = P[i, ox + 1]
-                ui = P[i, ov]
-                wi = P[i, ov + 1]
-                for a in range(m):
-                    j = indices[k0 + a]
-                    rx = xi - P[j, ox]
-                    ry = yi - P[j, ox + 1]
-                    r2 = rx * rx + ry * ry
-                    xs[a] = rx
-                    ys[a] = ry
-                    r2s[a] = r2
-                    vs[a] = 0.0 if r2 >= cut2 else volume[j]
-                    u0s[a] = P[j, ov] - ui
-                    u1s[a] = P[j, ov + 1] - wi
-                for a in range(m):
-                    ws[a], fs[a] = value_and_gradient(math.sqrt(r2s[a]), h)
+                row_with_kernel(P, indices, volume, i, k0, m, h, cut2, xs, ys, r2s, vs, u0s, u1s, ws, fs)
                 s0 = 0.0
                 s1 = 0.0
                 s2 = 0.0
@@ -151,38 +160,16 @@ def stand_ins(dim: int, value_and_gradient, cut: float, ox: int, ov: int, om: in
         # kernel evaluated once and added to both ends; serial (one thread)
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)
-        volume = np.empty(n)
-        for i in range(n):
-            volume[i] = P[i, om] / P[i, orho]
+        volume = volumes(P)
         out[:] = 0.0
         longest = 0
         for i in range(n):
             longest = max(longest, offsets[i + 1] - offsets[i])
-        xs = np.empty(longest)
-        ys = np.empty(longest)
-        r2s = np.empty(longest)
-        u0s = np.empty(longest)
-        u1s = np.empty(longest)
-        ws = np.empty(longest)
-        fs = np.empty(longest)
+        xs, ys, r2s, vs, u0s, u1s, ws, fs = row_buffers(longest)
         for i in range(n):
             k0 = offsets[i]
             m = offsets[i + 1] - k0
-            xi = P[i, ox]
-            yi = P[i, ox + 1]
-            ui = P[i, ov]
-            wi = P[i, ov + 1]
-            for a in range(m):
-                j = indices[k0 + a]
-                rx = xi - P[j, ox]
-                ry = yi - P[j, ox + 1]
-                xs[a] = rx
-                ys[a] = ry
-                r2s[a] = rx * rx + ry * ry
-                u0s[a] = P[j, ov] - ui
-                u1s[a] = P[j, ov + 1] - wi
-            for a in range(m):
-                ws[a], fs[a] = value_and_gradient(math.sqrt(r2s[a]), h)
+            row_with_kernel(P, indices, volume, i, k0, m, h, cut2, xs, ys, r2s, vs, u0s, u1s, ws, fs)
             vi = volume[i]
             s0 = 0.0
             s1 = 0.0
@@ -193,7 +180,7 @@ def stand_ins(dim: int, value_and_gradient, cut: float, ox: int, ov: int, om: in
                 if r2s[a] >= cut2:
                     continue
                 j = indices[k0 + a]
-                vj = volume[j]
+                vj = vs[a]
                 w = ws[a]
                 fx = fs[a] * xs[a]
                 fy = fs[a] * ys[a]

@@ -206,13 +206,11 @@ def agreement(configs: Sequence[Configuration], other: Sequence[Configuration], 
 
     same, differ = [], []
     for tol in tolerances:
-        a, b = cheapest_configuration(configs, tol), cheapest_configuration(other, tol)
-        key_a = None if a is None else (a.method, a.group, a.particles)
-        key_b = None if b is None else (b.method, b.group, b.particles)
-        if key_a == key_b:
+        a, b = name(cheapest_configuration(configs, tol)), name(cheapest_configuration(other, tol))
+        if a == b:
             same.append(_percent(tol))
         else:
-            differ.append(f"below {_percent(tol)} {name(b)} instead of {name(a)}")
+            differ.append(f"below {_percent(tol)} {b} instead of {a}")
     if not differ:
         return f"By |{other_name}| every answer is the same."
     text = f"By |{other_name}| the answer differs: " + "; ".join(differ) + "."
