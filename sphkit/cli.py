@@ -414,8 +414,29 @@ def study_explain(args: argparse.Namespace) -> int:
         print(f"  scene: {sim.setup.summary}")
         print(sim.pipeline.explain())
         print(f"  energy balance: {_energy_verdict(sim)}")
+        print(f"  metrics: {', '.join(m.name for m in sim.metrics)}")
+        print(f"  watchdog: {_watchdog_text(sim)}")
         print()
     return ExitCode.OK
+
+
+def _watchdog_text(sim: Any) -> str:
+    """What stops a case as unstable and what only flags it, the particle-noise watch among them."""
+    w = sim.watchdog
+    lo, hi = w.density_band
+    energy = f"total energy up by {w.energy_growth:g} of |E0|" if w.energy_growth is not None else "no energy check"
+    stops = f"stops on NaN, density outside [{lo:g}, {hi:g}] rho0, time step below {w.dt_collapse:g} of the first, {energy}"
+    if w.noise_growth is None:
+        return stops + "; particle-noise watch off"
+    column = w.noise_column
+    recorded = any(m.name == "particle_noise" for m in sim.metrics) or column != "noise_fraction"
+    watch = (
+        f"particle noise ({column}) growing by more than {w.noise_growth:g}x within {w.noise_window:g} of t_end "
+        + ("stops the case" if w.noise_stop else "is flagged in the report")
+    )
+    if not recorded:
+        watch += " (not recorded: add the particle_noise metric)"
+    return f"{stops}; {watch}"
 
 
 def _energy_verdict(sim: Any) -> str:

@@ -27,6 +27,11 @@ class ReportHints:
     outline
         ``outline(t) -> (x, y)``: a reference curve drawn over particle snapshots
         (e.g. the analytic ellipse), or ``None``.
+    convergence
+        The measures whose observed order of convergence the report gives when a study
+        sweeps the resolution: time-series columns (taken by their absolute value at the
+        last output time) or whole-run summary numbers (e.g. an error's maximum over the
+        run). The primary and alternative errors are always among them.
     """
 
     primary_error: str | None = None
@@ -36,6 +41,7 @@ class ReportHints:
     #: paper's Figure 1); default ``primary_error`` (set it when that is a whole-run summary).
     error_series: str | None = None
     outline: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None
+    convergence: tuple[str, ...] = ()
 
 
 @dataclass

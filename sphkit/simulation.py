@@ -7,10 +7,11 @@ import json
 import math
 import time
 import zipfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -43,11 +44,57 @@ class Watchdog:
         more than this fraction of ``|E0|`` (checked at every time-series row and every
         :data:`ENERGY_CHECK_STEPS` steps); ``None`` turns the check off (a scene with
         energy input). ``|E0|`` is taken at least ``1e-9 M c0^2`` (a fluid at rest).
+    noise_growth
+        Flag a case whose particle noise (the time-series column ``noise_column``, e.g. the
+        ``particle_noise`` metric's kinetic-energy fraction) grows by more than this factor
+        within ``noise_window * t_end`` of simulated time: an exponential, particle-scale
+        instability. (A lattice start has no noise at t = 0 and relaxes with a noise that
+        rises about linearly: no early plateau to compare with, so the watch compares the
+        noise with itself one window earlier, from ``t = 2 tau``. A noise growing like a power
+        ``t^k`` then grows by at most ``2^k``: the default 4 lets a quadratic rise pass and flags
+        anything faster.) The flag, the largest growth and the first time past the factor go
+        into the run's summary (:func:`noise_watch`); ``None`` turns the watch off. Total
+        energy is conserved by such instabilities, so the energy check cannot see them.
+    noise_stop
+        Stop a flagged case as ``unstable`` instead of only flagging it.
     """
 
     density_band: tuple[float, float] = (0.2, 5.0)
     dt_collapse: float = 1e-4
     energy_growth: float | None = 0.05
+    noise_growth: float | None = 4.0
+    noise_window: float = 0.25
+    noise_stop: bool = False
+    noise_column: str = "noise_fraction"
+
+
+def noise_watch(series: Sequence[Mapping[str, Any]], t_end: float, watchdog: Watchdog) -> dict[str, float]:
+    """The noise watch of a run's time series so far: ``noise_growth``, the largest ratio
+    ``n(t) / n(t - tau)`` of the watched column ``n`` over ``tau = noise_window * t_end``
+    (``n(t - tau)`` interpolated linearly between rows; for ``t >= 2 tau``, so that the
+    noise of a start from rest or from a lattice, zero at t = 0, is not compared with its
+    first rise), ``noise_onset``,
+    the first time that ratio passed the watchdog's ``noise_growth`` (absent when it did
+    not) and ``noise_flagged`` (1 or 0). Empty when the watch is off or the series has no
+    such column or not a window of it yet."""
+    col, factor = watchdog.noise_column, watchdog.noise_growth
+    if factor is None:
+        return {}
+    rows = [(float(r["t"]), float(r[col])) for r in series if col in r and math.isfinite(float(r[col]))]
+    tau = watchdog.noise_window * t_end
+    if len(rows) < 2 or rows[-1][0] < 2.0 * tau * (1.0 - 1e-9):
+        return {}
+    t = np.array([r[0] for r in rows])
+    n = np.array([r[1] for r in rows])
+    later = t >= 2.0 * tau * (1.0 - 1e-9)
+    before = np.interp(t[later] - tau, t, n)
+    # a noise that was exactly zero a window earlier and is not now has grown without bound
+    ratio = np.where(before > 0.0, n[later] / np.where(before > 0.0, before, 1.0), np.where(n[later] > 0.0, math.inf, 1.0))
+    out = {"noise_growth": float(np.max(ratio)), "noise_flagged": 0.0}
+    past = np.nonzero(ratio > factor)[0]
+    if past.size:
+        out.update(noise_onset=float(t[later][past[0]]), noise_flagged=1.0)
+    return out
 
 
 #: The watchdog checks the total energy at least every this many steps.
@@ -484,6 +531,9 @@ class Simulation:
                 grew = self._energy_grew(loop)
                 if grew:
                     return self._stop(outcome, "unstable", grew, loop, wall0)
+                noisy = self._noise_grew(loop, outcome)
+                if noisy:
+                    return self._stop(outcome, "unstable", noisy, loop, wall0)
             if hit:
                 loop.stops.pop(0)
             if progress is not None:
@@ -595,7 +645,23 @@ class Simulation:
             outcome.last_good = view("last_good", self._initial_view)
         return _Loop.from_json(meta["loop"]), outcome
 
+    def _noise_grew(self, loop: _Loop, outcome: RunOutcome) -> str:
+        """The reason to stop when the study asks to stop on particle noise and it grew past
+        the watchdog's factor of its early plateau, else ''."""
+        if not self.watchdog.noise_stop:
+            return ""
+        watch = noise_watch(outcome.series, loop.t_end, self.watchdog)
+        if not watch.get("noise_flagged"):
+            return ""
+        tau = self.watchdog.noise_window * loop.t_end
+        return (
+            f"particle noise ({self.watchdog.noise_column}) grew by more than {self.watchdog.noise_growth:g} times "
+            f"within {tau:.4g} s at t = {watch['noise_onset']:.4g} s"
+        )
+
     def _stop(self, outcome: RunOutcome, status: str, reason: str, loop: _Loop, wall0: float) -> RunOutcome:
+        outcome.summary.update(noise_watch(outcome.series, loop.t_end, self.watchdog))
+        outcome.summary.update(spacing=float(self.setup.spacing), dim=float(self.dim))
         drifts = [r["E_drift"] for r in outcome.series if "E_drift" in r]
         if drifts:
             outcome.summary["E_drift_end"] = float(drifts[-1])

@@ -98,10 +98,12 @@ def format_time(t: float) -> str:
 
 def value_at(result: Any, column: str, time: float) -> float | None:
     """The value of ``column`` at output ``time`` (``None`` where the case did not get
-    there or the value is not a finite number)."""
+    there or the value is not a finite number). A column the outputs do not have but the
+    case's whole-run summary does (e.g. ``ab_error_map_max``, an error's largest value over
+    the run) is taken from the summary, for a case that got to ``time``."""
     for key, values in result.outputs.items():
         if math.isclose(float(key), time, rel_tol=1e-9, abs_tol=1e-15):
-            v = values.get(column)
+            v = values.get(column, getattr(result, "summary", {}).get(column))
             if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
                 return float(v)
             return None

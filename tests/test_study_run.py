@@ -178,3 +178,28 @@ def test_the_energy_watchdog_is_set_by_the_study(tmp_path):
         reasons[growth] = outcome.reason
     assert reasons["0.01"].startswith("total energy grew") and "tolerance 0.01" in reasons["0.01"]
     assert "energy" not in reasons["null"]
+
+
+def test_the_noise_watch_flags_by_default_and_stops_when_the_study_asks():
+    """run.watchdog.noise_growth: a noise that grows by more than the factor within the window
+    is flagged in the summary, the case running on; with noise_stop it ends as unstable, naming
+    the noise. (The factor 1.05 is passed by any rise: the wiring is what is tested here; the
+    watch's arithmetic is tested in test_drop_measures.py.)"""
+    from sphkit.registry import build_registry
+    from sphkit.run.case import build_simulation
+    from sphkit.study import load_study_text
+
+    registry = build_registry()
+    outcomes = {}
+    for stop in ("false", "true"):
+        text = SHORT_STUDY.replace(
+            "series_interval: 1.0e-4}", f"series_interval: 1.0e-4, watchdog: {{noise_growth: 1.05, noise_stop: {stop}}}}}"
+        )
+        case = next(c for c in load_study_text(text, registry).cases() if c.variant == "corrected")
+        outcomes[stop] = build_simulation(case, registry).run(case.run.t_end, case.run.output_times, case.run.series_interval)
+    flagged = outcomes["false"]
+    assert flagged.status == "completed" and flagged.summary["noise_flagged"] == 1.0
+    assert flagged.summary["noise_growth"] > 1.05 and 5.0e-4 <= flagged.summary["noise_onset"] <= 1.0e-3
+    stopped = outcomes["true"]
+    assert stopped.status == "unstable" and stopped.reason.startswith("particle noise (noise_fraction) grew by more than 1.05")
+    assert stopped.t == pytest.approx(flagged.summary["noise_onset"], abs=1e-9)

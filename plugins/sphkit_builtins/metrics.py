@@ -1,4 +1,5 @@
-"""Diagnostics: semi-axes of a drop, kinetic energy, momentum, density range."""
+"""Diagnostics: semi-axes of a drop and its Lagrangian map, particle noise, kinetic energy,
+momentum, density range."""
 
 from __future__ import annotations
 
@@ -6,7 +7,9 @@ import math
 
 import numpy as np
 
-from sphkit import Registry, hookimpl
+from pydantic import Field
+
+from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Metric
 
 
@@ -56,6 +59,10 @@ class SemiAxes(Metric):
     uniformly random particles of seeds 1-8, while the fit scatters by about ±2 %),
     with ``a0``, ``b0``, ``a0_fit``, ``b0_fit``. It is never subtracted from the errors
     above; ``(1 + ab_error_extent) / (1 + ab0_error_extent) - 1`` is the change since t = 0.
+    One column divides it out: ``ab_error_fit_rel = (1 + ab_error_fit) / (1 + ab0_error_fit) - 1``,
+    the fit's error with the lattice's (or cloud's) mass deficit at t = 0 taken away (a
+    lattice clipped to the disk has ``N dx^2 / (pi R^2) - 1`` of -0.13 % to +0.05 % for
+    ``nx = 20-160``, which the fit reads as an error from the first step).
 
     Without an analytic reference only the semi-axes are reported.
     """
@@ -81,6 +88,10 @@ class SemiAxes(Metric):
                 a_error_fit=af / ae - 1.0,
                 b_error_fit=bf / be - 1.0,
             )
+            init = view.initial or view
+            af0, bf0, _ = _ellipse_fit(init.x, init.m)
+            ref0 = setup.reference(0.0)
+            out["ab_error_fit_rel"] = (af * bf / (ae * be)) / (af0 * bf0 / (ref0["a_exact"] * ref0["b_exact"])) - 1.0
         return out
 
     def summarise(self, series, setup):
@@ -92,6 +103,200 @@ class SemiAxes(Metric):
             exact = ref["a_exact"] * ref["b_exact"]
             out.update(ab0_error_extent=a0 * b0 / exact - 1.0, ab0_error_fit=af0 * bf0 / exact - 1.0)
         return out
+
+
+def affine_map(x0: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The least-squares affine map ``x ~ A x0 + c`` of every particle's initial position
+    ``x0 [n, dim]`` to its position ``x [n, dim]``: returns ``A [dim, dim]``, ``c [dim]``
+    and the non-affine displacements ``x - (A x0 + c)`` ``[n, dim]``."""
+    c0, c1 = x0.mean(axis=0), x.mean(axis=0)
+    d0, d1 = x0 - c0, x - c1
+    # A minimises sum |d1 - A d0|^2: A = (d1^T d0)(d0^T d0)^-1
+    A = np.linalg.solve(d0.T @ d0, d0.T @ d1).T
+    c = c1 - A @ c0
+    return A, c, d1 - d0 @ A.T
+
+
+class LagrangianMap(Metric):
+    r"""The drop measured by its Lagrangian map, independently of how its surface is sampled.
+
+    The least-squares affine map of the initial positions onto the current ones over *all*
+    particles, :math:`\mathbf x_i(t) \approx \mathbf A\,\mathbf x_i(0) + \mathbf c`, is the
+    discrete counterpart of the exact solution's deformation gradient, which for the
+    incompressible drop is :math:`\mathrm{diag}(a/R,\ b/R)`. Every particle weighs the same,
+    so one or two lagging tip particles (which set the extents) or the lattice's mass
+    deficit at the rim (which offsets the second-moment fit at t = 0) do not set it.
+
+    Columns (errors against the exact solution, as :class:`SemiAxes`):
+
+    - ``map_det`` :math:`\det\mathbf A` and ``a_map``, ``b_map``: the semi-axes
+      :math:`R\sigma` from the singular values of :math:`\mathbf A`, each assigned to the
+      axis its singular vector is nearer to; ``map_angle`` the rotation of that axis [rad];
+    - ``ab_error_map = a_map b_map / (a_exact b_exact) - 1`` (:math:`\det\mathbf A - 1` for
+      the unit drop), ``a_error_map``, ``b_error_map``;
+    - ``volume_change`` :math:`\sum_i m_i/\rho_i \big/ \sum_i m_i/\rho_i(0) - 1`: the weakly
+      compressible drop's own breathing, which the incompressible reference does not have
+      and no refinement removes (the compressibility floor of ``ab_error_map``);
+    - ``ab_error_map_net = (1 + ab_error_map)/(1 + volume_change) - 1``: the map's area
+      change beyond what the continuity density says the fluid's volume did. It is zero for
+      the exact weakly compressible solution too, so unlike ``ab_error_map`` it can
+      converge to zero with resolution;
+    - ``aspect_error_map = (a_map/b_map) / (a_exact/b_exact) - 1``: the shape error, blind to
+      an isotropic breathing;
+    - ``nonaffine_rms``: the RMS of the non-affine displacement :math:`|\mathbf x_i -
+      \mathbf A\mathbf x_i(0) - \mathbf c|` in units of the initial particle spacing.
+
+    ``summarise`` gives, for each error column, its largest absolute value over the recorded
+    series (``*_max``) and its RMS over the series rows after t = 0 (``*_rms``): measures
+    of the whole window that an oscillation's phase at one output time does not set.
+    """
+
+    name = "lagrangian_map"
+    description = "Drop semi-axes, area and shape error from the least-squares affine map of all particles; the volume change beside it"
+    reference = "Monaghan (1994), J. Comput. Phys. 110, 399, doi:10.1006/jcph.1994.1034 (the affine solution); sphkit's measure"
+
+    #: Error columns that ``summarise`` gives the window maximum and RMS of.
+    WINDOW = ("ab_error_map", "ab_error_map_net", "aspect_error_map", "volume_change")
+
+    def compute(self, view, setup, t):
+        init = view.initial or view
+        A, _, rest = affine_map(init.x, view.x)
+        U, sig, _ = np.linalg.svd(A)
+        # the singular value whose left singular vector lies nearer to x is the a axis
+        k = int(np.argmax(np.abs(U[0, :2])))
+        R = setup.reference(0.0).get("a_exact", 1.0) if setup.reference is not None else 1.0
+        a, b = R * float(sig[k]), R * float(sig[1 - k])
+        axis = U[:, k] if U[0, k] >= 0.0 else -U[:, k]
+        vol0 = float(np.sum(init.m / init.rho))
+        vol = float(np.sum(view.m / view.rho))
+        dv = vol / vol0 - 1.0
+        out = {
+            "map_det": float(np.linalg.det(A)),
+            "a_map": a,
+            "b_map": b,
+            "map_angle": math.atan2(float(axis[1]), float(axis[0])),
+            "volume_change": dv,
+            "nonaffine_rms": float(np.sqrt(np.mean(np.sum(rest * rest, axis=1)))) / setup.spacing,
+        }
+        ref = setup.reference(t) if setup.reference is not None else {}
+        if "a_exact" in ref and "b_exact" in ref:
+            ae, be = ref["a_exact"], ref["b_exact"]
+            ab = a * b / (ae * be) - 1.0
+            out.update(
+                ab_error_map=ab,
+                a_error_map=a / ae - 1.0,
+                b_error_map=b / be - 1.0,
+                ab_error_map_net=(1.0 + ab) / (1.0 + dv) - 1.0,
+                aspect_error_map=(a / b) / (ae / be) - 1.0,
+            )
+        return out
+
+    def summarise(self, series, setup):
+        return window_summary(series, self.WINDOW)
+
+
+def window_summary(series: list[dict[str, float]], columns: tuple[str, ...]) -> dict[str, float]:
+    """``{column}_max``, the largest ``|value|`` over the rows, and ``{column}_rms``, the RMS
+    over the rows after ``t = 0``, of each column the rows have."""
+    out: dict[str, float] = {}
+    for col in columns:
+        vals = np.array([r[col] for r in series if col in r and math.isfinite(r[col])], dtype=float)
+        later = np.array([r[col] for r in series if col in r and math.isfinite(r[col]) and r.get("t", 1.0) > 0.0], dtype=float)
+        if vals.size:
+            out[f"{col}_max"] = float(np.max(np.abs(vals)))
+        if later.size:
+            out[f"{col}_rms"] = float(np.sqrt(np.mean(later * later)))
+    return out
+
+
+class ParticleNoiseParams(ParamsModel):
+    support: float = Field(
+        3.0, ge=1.5, le=6.0, allow_inf_nan=False, description="radius of the smoothing fit, in particle spacings"
+    )
+
+
+class ParticleNoise(Metric):
+    r"""Particle noise: the kinetic energy of the velocity's deviation from its smoothed field,
+    as a fraction of the total kinetic energy.
+
+    The smoothed velocity :math:`\bar{\mathbf v}_i` is the value at :math:`\mathbf x_i` of the
+    weighted least-squares *linear* fit :math:`\mathbf v_j \approx \bar{\mathbf v}_i +
+    \mathbf B_i(\mathbf x_j - \mathbf x_i)` over the particles within ``support`` initial
+    spacings (Wendland C2 weights, the particle itself included). A linear fit reproduces
+    any affine velocity field exactly, at a free surface too, so the smooth part of a flow
+    counts as signal and only what varies on the particle scale counts as noise:
+
+    .. math::
+        \text{noise\_fraction} = \frac{\sum_i m_i |\mathbf v_i - \bar{\mathbf v}_i|^2}{\sum_i m_i |\mathbf v_i|^2}.
+
+    The fit runs over the fluid particles (periodic directions wrap, walls are left out).
+    It is a diagnostic of the short-wavelength instabilities that conserve the total energy
+    (so the energy watchdog cannot see them): the run's watchdog flags a case whose noise
+    grows past a factor of its early plateau (``run.watchdog.noise_growth``).
+    ``summarise`` gives its largest value and its value at the end of the run.
+    """
+
+    name = "particle_noise"
+    description = "Kinetic energy of the velocity's deviation from its local linear fit, as a fraction of the total"
+    reference = "sphkit's diagnostic; the linear fit is moving least squares (Lancaster & Salkauskas 1981, doi:10.1090/S0025-5718-1981-0616367-1)"
+    Params = ParticleNoiseParams
+    examples = ({}, {"support": 2.0})
+
+    def compute(self, view, setup, t):
+        vs = smoothed_velocity(view.x, view.v, setup.spacing * float(self.params.support), setup.periods[: view.dim])
+        dev = view.v - vs
+        total = float(np.sum(view.m * np.sum(view.v * view.v, axis=1)))
+        noise = float(np.sum(view.m * np.sum(dev * dev, axis=1)))
+        return {"noise_fraction": noise / total if total > 0.0 else 0.0}
+
+    def summarise(self, series, setup):
+        vals = [r["noise_fraction"] for r in series if "noise_fraction" in r and math.isfinite(r["noise_fraction"])]
+        if not vals:
+            return {}
+        return {"noise_fraction_max": float(max(vals)), "noise_fraction_end": float(vals[-1])}
+
+
+def smoothed_velocity(x: np.ndarray, v: np.ndarray, radius: float, periods: tuple[float, ...] = ()) -> np.ndarray:
+    """The weighted least-squares linear fit of ``v [n, dim]`` round each particle of
+    ``x [n, dim]`` within ``radius`` (Wendland C2 weights), evaluated at the particle.
+    Directions with a positive period in ``periods`` wrap (minimum image)."""
+    from scipy.spatial import cKDTree  # here: scipy.spatial costs start-up time of every command
+
+    n, dim = x.shape
+    per = np.zeros(dim)
+    per[: len(periods)] = [float(p) for p in periods[:dim]]
+    lo = x.min(axis=0)
+    y = x - lo
+    span = y.max(axis=0)
+    box = np.where(per > 0.0, per, 3.0 * span + 4.0 * radius + 1.0)
+    y = np.where(per > 0.0, np.mod(y, np.where(per > 0.0, per, 1.0)), y)
+    tree = cKDTree(y, boxsize=box)
+    pairs = tree.query_pairs(radius, output_type="ndarray")
+    i = np.concatenate((pairs[:, 0], pairs[:, 1], np.arange(n)))
+    j = np.concatenate((pairs[:, 1], pairs[:, 0], np.arange(n)))
+    d = y[j] - y[i]
+    d = np.where(per > 0.0, d - per * np.round(d / np.where(per > 0.0, per, 1.0)), d)
+    q = np.sqrt(np.sum(d * d, axis=1)) / radius
+    w = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+    basis = np.concatenate((np.ones((len(i), 1)), d / radius), axis=1)  # [pairs, dim + 1], scaled to O(1)
+    k = dim + 1
+    M = np.zeros((n, k, k))
+    rhs = np.zeros((n, k, dim))
+    for a in range(k):
+        for b in range(a, k):
+            M[:, a, b] = M[:, b, a] = np.bincount(i, w * basis[:, a] * basis[:, b], minlength=n)
+        for c in range(dim):
+            rhs[:, a, c] = np.bincount(i, w * basis[:, a] * v[j, c], minlength=n)
+    out = np.empty_like(v)
+    # an ill-conditioned fit (too few or collinear neighbours) falls back to the weighted mean
+    # (the moments of a full neighbourhood are O(M00); a determinant below 1e-9 M00^k is one
+    # with no spread in some direction)
+    good = np.linalg.det(M) > 1e-9 * M[:, 0, 0] ** k
+    if good.any():
+        out[good] = np.linalg.solve(M[good], rhs[good])[:, 0, :]
+    if (~good).any():
+        out[~good] = rhs[~good, 0, :] / M[~good, 0, 0][:, None]
+    return out
 
 
 class KineticEnergy(Metric):
@@ -142,5 +347,5 @@ class DensityRange(Metric):
 
 @hookimpl
 def sphkit_register(registry: Registry) -> None:
-    for cls in (SemiAxes, KineticEnergy, Momentum, DensityRange):
+    for cls in (SemiAxes, LagrangianMap, ParticleNoise, KineticEnergy, Momentum, DensityRange):
         registry.add(cls)

@@ -107,7 +107,7 @@ class TaylorGreen(Scene):
             rho0=rho0,
             periods=(L, L, 0.0),
             reference=reference,
-            default_metrics=("taylor_green", "momentum", "density_range"),
+            default_metrics=("taylor_green", "momentum", "density_range", "particle_noise"),
             hints=hints,
             summary=f"{n} x {n} particles, dx = {dx:g} m, Re = {p.Re:g}, nu = {nu:g} m^2/s"
             + (f", perturbed by up to {p.perturbation:g} dx" if p.perturbation else ""),

@@ -105,15 +105,30 @@ class EllipticalDrop(Scene):
             return a * np.cos(theta), R * R / a * np.sin(theta)
 
         hints = ReportHints(
-            primary_error="ab_error_extent",
-            alternative_errors=("ab_error_fit",),
+            # the Lagrangian map over all particles: neither the tip particles that set the
+            # extents nor the rim's mass deficit that offsets the fit at t = 0 set it
+            primary_error="ab_error_map",
+            alternative_errors=("ab_error_extent", "ab_error_fit_rel"),
+            convergence=(
+                "ab_error_map_net",
+                "ab_error_map_max",
+                "ab_error_map_net_max",
+                "ab_error_map_net_rms",
+                "aspect_error_map",
+                "noise_fraction",
+            ),
             series=(
-                ("error of the product ab against the exact value (extents, fit)", ("ab_error_extent", "ab_error_fit"), ()),
-                ("semi-axis b (along y)", ("b",), ("b_exact",)),
-                ("semi-axis a (along x)", ("a",), ("a_exact",)),
-                ("error of b against the analytic solution (extents, fit)", ("b_error_extent", "b_error_fit"), ()),
-                ("kinetic energy", ("kinetic_energy",), ()),
-                ("density range", ("rho_min", "rho_max"), ()),
+                ("error of ab: map, extents, fit since t = 0", ("ab_error_map", "ab_error_extent", "ab_error_fit_rel"), ()),
+                (
+                    "map error of ab, the volume change (the compressibility floor) and the map error beyond it",
+                    ("ab_error_map", "volume_change", "ab_error_map_net"),
+                    (),
+                ),
+                ("non-affine displacement, RMS [particle spacings]", ("nonaffine_rms",), ()),
+                ("semi-axis b (along y) [m]", ("b", "b_map"), ("b_exact",)),
+                ("semi-axis a (along x) [m]", ("a", "a_map"), ("a_exact",)),
+                ("kinetic energy [J/m]", ("kinetic_energy",), ()),
+                ("density range [rho0]", ("rho_min", "rho_max"), ()),
             ),
             outline=outline,
         )
@@ -126,7 +141,7 @@ class EllipticalDrop(Scene):
             spacing=spacing,
             rho0=p.rho0,
             reference=reference,
-            default_metrics=("semi_axes", "kinetic_energy", "momentum", "density_range"),
+            default_metrics=("lagrangian_map", "semi_axes", "particle_noise", "kinetic_energy", "momentum", "density_range"),
             hints=hints,
             summary=summary,
         )
@@ -258,7 +273,7 @@ class FluidBlock(Scene):
             m=np.full(len(x), p.rho0 * dx**p.dim),
             spacing=dx,
             rho0=p.rho0,
-            default_metrics=("kinetic_energy", "momentum", "density_range"),
+            default_metrics=("kinetic_energy", "momentum", "density_range", "particle_noise"),
             summary=f"{p.dim}D block, {len(x)} particles, dx = {dx:g} m",
         )
 

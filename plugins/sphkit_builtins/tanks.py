@@ -102,7 +102,7 @@ class HydrostaticTank(Scene):
             rho0=p.rho0,
             bounds=(np.array([0.0, 0.0]), np.array([p.width, 10.0 * H])),
             reference=reference,
-            default_metrics=("hydrostatic", "density_range"),
+            default_metrics=("hydrostatic", "density_range", "particle_noise"),
             hints=hints,
             summary=f"{len(x)} fluid and {len(w)} wall particles, dx = {p.dx:g} m, depth {H:g} m",
             walls=walls,
@@ -367,7 +367,7 @@ class DamBreak(Scene):
             rho0=rho0,
             bounds=(np.array([0.0, 0.0]), np.array([length, math.inf])),
             reference=reference,
-            default_metrics=("surge_front", "density_range"),
+            default_metrics=("surge_front", "density_range", "particle_noise"),
             hints=hints,
             summary=(
                 f"{len(x)} fluid and {len(w)} wall particles, L = {L:g} m, dx = L/{p.resolution}, "

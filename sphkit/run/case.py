@@ -66,7 +66,9 @@ def build_simulation(case: Case, registry: Registry) -> Simulation:
         support=parts.kernel.support,
     )
     w = case.run.watchdog
-    watchdog = Watchdog(tuple(w.density_band), w.dt_collapse, w.energy_growth)
+    watchdog = Watchdog(
+        tuple(w.density_band), w.dt_collapse, w.energy_growth, w.noise_growth, w.noise_window, w.noise_stop, w.noise_column
+    )
     return Simulation(setup, parts, integrator, s.h_factor, control, metrics, skin=s.neighbours.skin, watchdog=watchdog)
 
 

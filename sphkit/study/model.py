@@ -240,6 +240,21 @@ class WatchdogConfig(_Model):
     dt_collapse: float = Field(
         1e-4, gt=0, lt=1, description="stop when the adaptive time step falls below this fraction of the first one"
     )
+    noise_growth: float | None = Field(
+        4.0,
+        gt=1,
+        description="flag a case whose particle noise (noise_column) grows by more than this factor within "
+        "noise_window * t_end (null: no watch); the report warns of flagged cases",
+    )
+    noise_window: float = Field(
+        0.25, gt=0, lt=1, description="the time over which noise_growth is measured, as a fraction of t_end"
+    )
+    noise_stop: bool = Field(False, description="stop a flagged case as unstable instead of only flagging it")
+    noise_column: str = Field(
+        "noise_fraction",
+        pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+        description="the time-series column watched (the particle_noise metric's)",
+    )
 
     @model_validator(mode="after")
     def _band_around_one(self) -> WatchdogConfig:
