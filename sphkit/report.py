@@ -18,7 +18,9 @@ solution. When the study's ``report.claim`` gives rules, the section "The paper'
 claim" states each rule and its verdict per layout. When the results carry energy
 accounting (series ``E_drift``; summary ``E_drift_end``, ``E_drift_max``,
 ``energy_balance``), the section "Energy" shows the drift of every case and the
-energy-balance residual of every variant. Every report ends with speed against error.
+energy-balance residual of every variant. When the study sweeps the resolution, the section
+"Convergence with resolution" gives the observed and fitted orders of every error measure
+per variant (:mod:`sphkit.convergence`). Every report ends with speed against error.
 
 The rules given to :func:`write_report` are stored in ``report_settings.json`` beside
 the report, so that ``sphkit report DIR`` decides the same rules again.
@@ -38,7 +40,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from sphkit import pareto
+from sphkit import convergence, pareto
 from sphkit.output import atomic_write_text, read_json, read_table, read_vtu, write_json
 from sphkit.registry import Registry
 from sphkit.run.casedir import CaseResult, collect_results
@@ -187,6 +189,7 @@ def write_report(
         lines += _claim_section(rules, cases)
     lines += _summary_table(cases, primary, alternatives)
     lines += _energy_section(cases, groups, figdir)
+    lines += _noise_section(cases, groups, figdir)
     for k, (label, members) in enumerate(groups.items(), 1):
         slug = _slug(label, k)
         lines += ["", f"## {label}", ""]
@@ -203,6 +206,8 @@ def write_report(
         for caption, fig in figs:
             if fig is not None:
                 lines += [f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
+    measures = list(dict.fromkeys(m for m in (primary, *alternatives, *hints.convergence) if m))
+    lines += convergence.section([c.result for c in cases], measures, figdir, number=lambda v: _fmt(v, 3))
     lines += ["", "## Speed against error", ""]
     lines += _speed_table(cases, primary)
     caption, fig = _figure_speed(cases, primary, figdir / "speed_vs_error.png")
@@ -498,6 +503,89 @@ def _energy_section(cases: list[_Case], groups: Mapping[str, list[_Case]], figdi
         if fig is not None:
             out += [f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
     return out
+
+
+#: The particle-noise diagnostic: its time-series column and the run's noise watch (summary).
+NOISE_SERIES = "noise_fraction"
+NOISE_SUMMARY = ("noise_fraction_end", "noise_fraction_max", "noise_growth")
+
+
+def _noise_section(cases: list[_Case], groups: Mapping[str, list[_Case]], figdir: Path) -> list[str]:
+    """The particle noise of every case that recorded it (the ``particle_noise`` metric), the
+    watchdog's noise flags as warnings, and a figure per layout on a log scale."""
+    have = [c for c in cases if NOISE_SERIES in c.series.columns or any(k in c.result.summary for k in NOISE_SUMMARY)]
+    if not have:
+        return []
+    flagged = [c for c in have if c.result.summary.get("noise_flagged") == 1.0]
+    out = [
+        "",
+        "## Particle noise",
+        "",
+        "The kinetic energy of the velocity's deviation from its local linear fit, as a fraction of the total "
+        "(`noise_fraction`): energy on the particle scale, which an instability that conserves the total energy "
+        "(so that the energy check cannot see it) puts there. The watchdog flags a case whose noise grows by more "
+        "than its factor within its window (`run.watchdog.noise_growth`, `noise_window`; the largest such growth "
+        "is `noise_growth`).",
+        "",
+    ]
+    for c in flagged:
+        r = c.result
+        onset = r.summary.get("noise_onset")
+        when = f" from t = {format_time(float(onset))}" if _finite(onset) else ""
+        out.append(
+            f"- **Warning: {r.case_id}** ({r.variant}): its particle noise grows by {_fmt(float(r.summary['noise_growth']), 3)}x "
+            f"within the watch's window{when}, a particle-scale instability; its errors after that are not the scheme's "
+            "converged accuracy."
+        )
+    if flagged:
+        out.append("")
+    else:
+        out += ["No case was flagged.", ""]
+    out += [_row(["case", "variant", "status", "noise at the end", "largest noise", "largest growth in a window", "flagged"]), "|---|---|---|---|---|---|---|"]
+    for c in have:
+        r = c.result
+        cells = [r.case_id, r.variant, r.status] + [_fmt(float(r.summary[k]), 3) if _finite(r.summary.get(k)) else "—" for k in NOISE_SUMMARY]
+        flag = r.summary.get("noise_flagged")
+        cells.append("—" if not _finite(flag) else ("yes" if flag == 1.0 else "no"))
+        out.append(_row(cells))
+    out.append("")
+    for k, (label, members) in enumerate(groups.items(), 1):
+        caption, fig = _figure_noise(members, label, figdir / f"{_slug(label, k)}_noise.png")
+        if fig is not None:
+            out += [f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
+    return out
+
+
+def _figure_noise(members: list[_Case], label: str, path: Path) -> tuple[str, Path | None]:
+    import matplotlib.pyplot as plt
+
+    colours = _variant_colours(members)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    scale, unit = _time_unit(members)
+    labelled: set[str] = set()
+    drawn = False
+    for c in members:
+        if c.series.empty or NOISE_SERIES not in c.series.columns:
+            continue
+        t, n = _column(c.series, "t") * scale, _column(c.series, NOISE_SERIES)
+        keep = (t > 0.0) & (n > 0.0)
+        if not keep.any():
+            continue
+        v = c.result.variant
+        ax.semilogy(t[keep], n[keep], "-", color=colours[v], label=None if v in labelled else v, lw=1.2)
+        labelled.add(v)
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return "", None
+    ax.set_xlabel(f"t [{unit}]")
+    ax.set_ylabel("noise kinetic energy / total kinetic energy [-]")
+    ax.set_title(f"particle noise ({label})")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return f"Particle noise against time, {label} (log scale).", path
 
 
 def _finite(v: Any) -> bool:

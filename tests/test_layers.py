@@ -30,7 +30,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     # running studies: case directories, executors, the scheduler
     ("run", ("sphkit.run", "sphkit.run.*")),
     # reading what was run; the kit plugin authors test with
-    ("results", ("sphkit.verdicts", "sphkit.pareto", "sphkit.report", "sphkit.api", "sphkit.testing", "sphkit.testing.*", "sphkit.scaffold")),
+    ("results", ("sphkit.verdicts", "sphkit.pareto", "sphkit.convergence", "sphkit.report", "sphkit.api", "sphkit.testing", "sphkit.testing.*", "sphkit.scaffold")),
     ("cli", ("sphkit.cli",)),
 ]
 
