@@ -99,13 +99,18 @@ report:
   title: "Mosqueira et al. (2002): the elliptical drop with standard, corrected and standard-corrected SPH"
   # The paper's claim, decided per layout by these rules (section "The paper's claim" of the report):
   # the corrected and standard-corrected methods have smaller errors than the standard one,
-  # and behave alike. |ab - 1| from the extents is the paper's measure; the ellipse fit is shown beside it.
+  # and behave alike. |ab - 1| is the paper's measure; it is taken from the drop's Lagrangian map
+  # (the least-squares affine map of all particles: not set by one or two tip particles, as the
+  # extents are, nor by the rim's mass deficit, as the fit is) as its largest value over the run
+  # (ab_error_map_max: the value at one time is set by the phase of the drop's breathing, whose
+  # errors cross zero); beside it the map's value at 8 ms, the extents (the measure of earlier
+  # rounds) and the ellipse fit.
   claim:
-    - {rule: beats, method: corrected, other: standard, measure: ab_error_extent, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_fit]}
-    - {rule: beats, method: standard_corrected, other: standard, measure: ab_error_extent, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_fit]}
-    - {rule: alike, method: standard_corrected, other: corrected, measure: ab_error_extent, time: 8.0e-3, also: [ab_error_fit]}
+    - {rule: beats, method: corrected, other: standard, measure: ab_error_map_max, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_map, ab_error_extent, ab_error_fit]}
+    - {rule: beats, method: standard_corrected, other: standard, measure: ab_error_map_max, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_map, ab_error_extent, ab_error_fit]}
+    - {rule: alike, method: standard_corrected, other: corrected, measure: ab_error_map_max, time: 8.0e-3, also: [ab_error_map, ab_error_extent, ab_error_fit]}
     # ... and against the standard method made energy-consistent (raw velocity in the continuity equation)
-    - {rule: beats, method: corrected, other: standard_raw_continuity, measure: ab_error_extent, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_fit]}
+    - {rule: beats, method: corrected, other: standard_raw_continuity, measure: ab_error_map_max, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_map, ab_error_extent, ab_error_fit]}
     # the energy-consistent hybrid: does it behave like the corrected method, and beat the standard one?
-    - {rule: alike, method: standard_corrected_consistent, other: corrected, measure: ab_error_extent, time: 8.0e-3, also: [ab_error_fit]}
-    - {rule: beats, method: standard_corrected_consistent, other: standard, measure: ab_error_extent, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_fit]}
+    - {rule: alike, method: standard_corrected_consistent, other: corrected, measure: ab_error_map_max, time: 8.0e-3, also: [ab_error_map, ab_error_extent, ab_error_fit]}
+    - {rule: beats, method: standard_corrected_consistent, other: standard, measure: ab_error_map_max, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_map, ab_error_extent, ab_error_fit]}
