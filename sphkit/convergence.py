@@ -67,6 +67,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SAME_SPACING",
+    "STALLED_ORDER",
     "SAME_TIME",
     "SPACING_SOURCES",
     "Difference",
@@ -210,6 +211,11 @@ def _order_text(order: float, stderr: float | None) -> str:
     return f"{order:.2f}" + (f" ± {stderr:.2f}" if stderr is not None else "")
 
 
+#: A fitted order below this, with the error falling at every refinement, is a stall at a
+#: floor rather than convergence (halving dx then gains less than 30 %).
+STALLED_ORDER = 0.5
+
+
 def verdict(spacings: Sequence[float], errors: Sequence[float], *, of: str = "error", verb: str = "converge") -> str:
     """What the errors of one series do under refinement, in one sentence.
 
@@ -219,6 +225,10 @@ def verdict(spacings: Sequence[float], errors: Sequence[float], *, of: str = "er
       one at the coarsest, or the fitted order is not positive;
     - ``not monotone`` otherwise: it falls overall but rises between the resolutions
       named;
+    - ``does not converge: it stalls`` when it falls at every refinement but with a fitted
+      order below :data:`STALLED_ORDER`: the error has reached a floor of the model (e.g. a
+      weakly compressible drop's breathing against the incompressible solution), which the
+      self-convergence separates;
     - with fewer than two resolutions, that there is no order.
 
     ``spacings`` and ``errors`` are those of the completed resolutions only. ``of`` names
@@ -239,6 +249,11 @@ def verdict(spacings: Sequence[float], errors: Sequence[float], *, of: str = "er
     if order <= 0.0:
         return f"does not {verb}: the fitted order {_order_text(order, stderr)} is not positive"
     up = rises(spacings, errors)
+    if not up and order < STALLED_ORDER:
+        return (
+            f"does not {verb}: it stalls near {e_fine:.3g} (fitted order {_order_text(order, stderr)}, below "
+            f"{STALLED_ORDER:g}): a floor that refinement does not remove"
+        )
     if not up:
         return f"{verb}s, order ≈ {_order_text(order, stderr)}"
     where = " and between ".join(f"dx = {_spacing_text(a)} and {_spacing_text(b)}" for a, b in up)

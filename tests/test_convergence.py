@@ -421,3 +421,16 @@ def test_with_refinement_ratios_that_differ_the_order_uses_the_ratio_of_the_fine
     approximation = math.log(0.05 / 0.0375) / math.log(4.0)  # 0.21, not the power law's 1
     assert found.orders_of_maximum[1] == pytest.approx(approximation) and found.orders_at_end[1] == pytest.approx(approximation)
     assert found.extrapolation.order == pytest.approx(approximation)
+
+
+def test_an_error_that_falls_to_a_floor_stalls_and_the_differences_self_converge():
+    """e = 0.0032 + 0.001 dx falls at every refinement, with a fitted order near 0: a floor,
+    not convergence; its differences between resolutions fall at order 1."""
+    from sphkit.convergence import STALLED_ORDER, verdict
+
+    dx = [0.05, 0.025, 0.0125, 0.00625]
+    floor = [0.0032 + 0.001 * h for h in dx]
+    text = verdict(dx, floor)
+    assert text.startswith("does not converge: it stalls near 0.0032") and f"below {STALLED_ORDER:g}" in text
+    diffs = [a - b for a, b in zip(floor, floor[1:])]
+    assert verdict(dx[1:], diffs, of="difference", verb="self-converge").startswith("self-converges, order ≈ 1.00")

@@ -230,6 +230,11 @@ class ParticleNoise(Metric):
         \text{noise\_fraction} = \frac{\sum_i m_i |\mathbf v_i - \bar{\mathbf v}_i|^2}{\sum_i m_i |\mathbf v_i|^2}.
 
     The fit runs over the fluid particles (periodic directions wrap, walls are left out).
+    A field that curves on the scale of the fit leaves a residual of its own, a fraction of
+    its energy proportional to ``(k r)^4`` for a mode of wavenumber ``k`` and
+    ``r = support * spacing``: 5.6e-4 of the Taylor-Green vortex's energy at 32 particles per
+    side, 3.6e-5 at 64 (the default support), a floor that falls with resolution. A white noise loses about ``(dim + 1)/N`` of its
+    energy to the fit (``N`` neighbours), so it is counted nearly whole.
     It is a diagnostic of the short-wavelength instabilities that conserve the total energy
     (so the energy watchdog cannot see them): the run's watchdog flags a case whose noise
     grows past a factor of its early plateau (``run.watchdog.noise_growth``).
