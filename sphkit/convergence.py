@@ -1225,7 +1225,15 @@ def figure(
     for order, grey in ((1, "0.3"), (2, "0.6")):
         ys = [anchor, anchor * (lo / hi) ** order]
         ax.loglog([hi, lo], ys, "--", color=grey, lw=1.0, label=f"order {order} (reference)")
-        ax.annotate(f"order {order}", (lo, ys[1]), textcoords="offset points", xytext=(-4, -8), ha="right", fontsize=8, color=grey)
+        # labelled inside the axes, at the finest spacing, clear of the tick labels
+        ax.annotate(f"order {order}", (lo, ys[1]), textcoords="offset points", xytext=(4, 2), ha="left", fontsize=8, color=grey)
+    # the sweep's own spacings as the x ticks (log minor ticks would crowd a factor-8 range)
+    from matplotlib.ticker import FixedLocator, NullLocator
+
+    spacings = sorted({dx for dx, _ in points})
+    ax.xaxis.set_major_locator(FixedLocator(spacings))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.set_xticklabels([_spacing_text(dx) for dx in spacings])
     ax.set_xlabel(f"particle spacing {spacing_head}")
     ax.set_ylabel(f"|{name}| [-]")
     ax.set_title(f"|{name}| {when}", fontsize=10)
