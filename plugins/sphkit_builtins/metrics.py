@@ -11,6 +11,7 @@ from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Metric
+from sphkit.jit import njit
 
 
 def _semi_axes_extent(x: np.ndarray) -> tuple[float, float]:
@@ -261,6 +262,88 @@ class ParticleNoise(Metric):
         return {"noise_fraction_max": float(max(vals)), "noise_fraction_end": float(vals[-1])}
 
 
+@njit
+def _fit_moments(n, pairs, y, v, per, radius):  # type: ignore[no-untyped-def]
+    """The weighted moments of the local linear fit, summed over each listed pair (both
+    ways) and each particle with itself: ``M [n, dim+1, dim+1]`` of the basis ``(1, d/r)``
+    and ``rhs [n, dim+1, dim]`` of the basis times the neighbour's velocity, with the
+    Wendland C2 weight of ``|d|/r`` and ``d`` the minimum-image separation."""
+    dim = y.shape[1]
+    k = dim + 1
+    M = np.zeros((n, k, k))
+    rhs = np.zeros((n, k, dim))
+    b = np.empty(k)
+    for p in range(pairs.shape[0] * 2 + n):
+        if p < 2 * pairs.shape[0]:
+            i, j = (pairs[p >> 1, 0], pairs[p >> 1, 1]) if p % 2 == 0 else (pairs[p >> 1, 1], pairs[p >> 1, 0])
+        else:
+            i = j = p - 2 * pairs.shape[0]
+        q2 = 0.0
+        b[0] = 1.0
+        for c in range(dim):
+            d = y[j, c] - y[i, c]
+            if per[c] > 0.0:
+                d -= per[c] * np.round(d / per[c])
+            b[c + 1] = d / radius
+            q2 += b[c + 1] * b[c + 1]
+        q = np.sqrt(q2)
+        if q >= 1.0:
+            continue
+        w = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+        for a in range(k):
+            for e in range(k):
+                M[i, a, e] += w * b[a] * b[e]
+            for c in range(dim):
+                rhs[i, a, c] += w * b[a] * v[j, c]
+    return M, rhs
+
+
+@njit
+def _fit_values(M, rhs):  # type: ignore[no-untyped-def]
+    """The fitted value at each particle: the first row of ``M^-1 rhs`` (Gaussian
+    elimination with partial pivoting). An ill-conditioned fit (too few or collinear
+    neighbours: a pivot below 1e-9 of ``M00``, the moments of a full neighbourhood being
+    O(M00)) falls back to the weighted mean ``rhs[0] / M00``."""
+    n, k, dim = rhs.shape
+    out = np.empty((n, dim))
+    A = np.empty((k, k + dim))
+    for i in range(n):
+        for a in range(k):
+            for e in range(k):
+                A[a, e] = M[i, a, e]
+            for c in range(dim):
+                A[a, k + c] = rhs[i, a, c]
+        ok = True
+        for col in range(k):
+            piv = col
+            for r in range(col + 1, k):
+                if abs(A[r, col]) > abs(A[piv, col]):
+                    piv = r
+            if abs(A[piv, col]) <= 1e-9 * M[i, 0, 0]:
+                ok = False
+                break
+            if piv != col:
+                for e in range(k + dim):
+                    A[col, e], A[piv, e] = A[piv, e], A[col, e]
+            for r in range(col + 1, k):
+                f = A[r, col] / A[col, col]
+                for e in range(col, k + dim):
+                    A[r, e] -= f * A[col, e]
+        if not ok:
+            for c in range(dim):
+                out[i, c] = rhs[i, 0, c] / M[i, 0, 0]
+            continue
+        for c in range(dim):  # back substitution, down to the constant term
+            x = np.empty(k)
+            for r in range(k - 1, -1, -1):
+                acc = A[r, k + c]
+                for e in range(r + 1, k):
+                    acc -= A[r, e] * x[e]
+                x[r] = acc / A[r, r]
+            out[i, c] = x[0]
+    return out
+
+
 def smoothed_velocity(x: np.ndarray, v: np.ndarray, radius: float, periods: tuple[float, ...] = ()) -> np.ndarray:
     """The weighted least-squares linear fit of ``v [n, dim]`` round each particle of
     ``x [n, dim]`` within ``radius`` (Wendland C2 weights), evaluated at the particle.
@@ -277,31 +360,8 @@ def smoothed_velocity(x: np.ndarray, v: np.ndarray, radius: float, periods: tupl
     y = np.where(per > 0.0, np.mod(y, np.where(per > 0.0, per, 1.0)), y)
     tree = cKDTree(y, boxsize=box)
     pairs = tree.query_pairs(radius, output_type="ndarray")
-    i = np.concatenate((pairs[:, 0], pairs[:, 1], np.arange(n)))
-    j = np.concatenate((pairs[:, 1], pairs[:, 0], np.arange(n)))
-    d = y[j] - y[i]
-    d = np.where(per > 0.0, d - per * np.round(d / np.where(per > 0.0, per, 1.0)), d)
-    q = np.sqrt(np.sum(d * d, axis=1)) / radius
-    w = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
-    basis = np.concatenate((np.ones((len(i), 1)), d / radius), axis=1)  # [pairs, dim + 1], scaled to O(1)
-    k = dim + 1
-    M = np.zeros((n, k, k))
-    rhs = np.zeros((n, k, dim))
-    for a in range(k):
-        for b in range(a, k):
-            M[:, a, b] = M[:, b, a] = np.bincount(i, w * basis[:, a] * basis[:, b], minlength=n)
-        for c in range(dim):
-            rhs[:, a, c] = np.bincount(i, w * basis[:, a] * v[j, c], minlength=n)
-    out = np.empty_like(v)
-    # an ill-conditioned fit (too few or collinear neighbours) falls back to the weighted mean
-    # (the moments of a full neighbourhood are O(M00); a determinant below 1e-9 M00^k is one
-    # with no spread in some direction)
-    good = np.linalg.det(M) > 1e-9 * M[:, 0, 0] ** k
-    if good.any():
-        out[good] = np.linalg.solve(M[good], rhs[good])[:, 0, :]
-    if (~good).any():
-        out[~good] = rhs[~good, 0, :] / M[~good, 0, 0][:, None]
-    return out
+    M, rhs = _fit_moments(n, pairs, y, v, per, radius)
+    return _fit_values(M, rhs)
 
 
 class KineticEnergy(Metric):
