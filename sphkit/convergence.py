@@ -1099,6 +1099,7 @@ def section(
     measures: Sequence[str],
     figdir: Path,
     number: Callable[[float], str] = lambda v: f"{v:.3g}",
+    read: Callable[[CaseResult], Any | None] = read_series,
 ) -> list[str]:
     """The report's section "Convergence with resolution" (no lines when no series has two
     resolutions).
@@ -1113,14 +1114,15 @@ def section(
     successive resolutions (each case's ``series.csv``), their orders, the Richardson
     estimate (:func:`richardson`) and a verdict; a resolution with a case that did not
     complete is left out of the differences. ``number`` formats the errors, differences
-    and estimates (the report passes its own formatter).
+    and estimates (the report passes its own formatter); ``read`` gives a case's time series
+    (default :func:`read_series`; the report passes the tables it has already read).
     """
     swept = [s for s in refinement_series(results) if s.swept]
     if not swept:
         return []
     head, spacing_text = _spacing_unit(swept)
     names = _setting_names(swept)
-    read = _cached(read_series)
+    read = _cached(read)
     out = [
         "",
         "## Convergence with resolution",

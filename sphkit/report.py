@@ -207,7 +207,10 @@ def write_report(
             if fig is not None:
                 lines += [f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
     measures = list(dict.fromkeys(m for m in (primary, *alternatives, *hints.convergence) if m))
-    lines += convergence.section([c.result for c in cases], measures, figdir, number=lambda v: _fmt(v, 3))
+    tables = {c.result.directory: (c.series if not c.series.empty else None) for c in cases}
+    lines += convergence.section(
+        [c.result for c in cases], measures, figdir, number=lambda v: _fmt(v, 3), read=lambda r: tables.get(r.directory)
+    )
     lines += ["", "## Speed against error", ""]
     lines += _speed_table(cases, primary)
     caption, fig = _figure_speed(cases, primary, figdir / "speed_vs_error.png")
@@ -612,16 +615,11 @@ def _layout_kind(c: _Case) -> str:
 
 
 def _final_error(c: _Case, primary: str | None) -> float | None:
+    """``|primary|`` of a completed case: its whole-run number, else its value at the last output."""
     if not primary or c.result.status != "completed":
         return None
-    if primary in c.result.summary:
-        v = c.result.summary[primary]
-        return abs(v) if isinstance(v, float | int) else None
-    if not c.result.outputs:
-        return None
-    last = max(c.result.outputs, key=float)
-    v = c.result.outputs[last].get(primary)
-    return abs(v) if isinstance(v, float | int) else None
+    found = convergence.measure_value(c.result, primary)
+    return found[0] if found is not None else None
 
 
 # -- figures ------------------------------------------------------------------------------
