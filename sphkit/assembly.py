@@ -12,7 +12,7 @@ formulation's loop), no body-force stage when there is no body force.
 
 Rate evaluation order::
 
-    eos → kernel-correction pre-passes → velocity filter → velocity gradient
+    eos → wall state (a boundary that sets it) → kernel-correction pre-passes → velocity filter → velocity gradient
         → viscous stress → formulation (momentum, continuity, advection)
         → body forces → wall forces → fixed wall particles
 
@@ -82,7 +82,7 @@ __all__ = ["Buffers", "Pipeline", "PostStep", "SchemeParts", "Stage", "assemble"
 #: the kernel-correction data, the velocity gradient, the filtered velocity and the
 #: particle kind of wall particles. A read of ``kd`` or ``kind`` is optional (it is
 #: dropped when the scheme has no kernel correction or no wall particles).
-CORE_FIELDS = ("kd", "gradv", "vstar", "kind")
+CORE_FIELDS = ("kd", "gradv", "vstar", "kind", "vwall", "wall_offset", "xwall")
 OPTIONAL_READS = ("kd", "kind")
 
 
@@ -275,6 +275,12 @@ def _assemble(
         layout.add("gradv", dim * dim, description="velocity gradient dv_a/dx_b, row-major [1/s]")
     if wall_particles:
         layout.add("kind", 1, description="particle kind: 0 fluid, 1 wall")
+        if any("vwall" in d.reads for d in declared.values()):
+            layout.add("vwall", dim, description="the velocity the scene prescribes for a wall particle [m/s]")
+        if any("xwall" in d.reads for d in declared.values()):
+            layout.add("xwall", dim, description="the place of a wall particle, where it stays [m]")
+        if any("wall_offset" in d.reads for d in declared.values()):
+            layout.add("wall_offset", dim, description="a wall particle's position less the nearest point of the wall surface [m]")
     layout.freeze()
     _check_reads(members, declared, layout, bool(kinds.kernel))
 
@@ -313,6 +319,11 @@ def _assemble(
     skipped: list[tuple[str, str]] = []
 
     stages.append(core.eos_stage(parts.eos, ctx, *show(declared[id(parts.eos)])))
+    gravity = gravity_of(parts.body_forces, dim)
+    if isinstance(kinds.boundary, ParticleBoundary):
+        wall_state = core.wall_state_stage(kinds.boundary, parts.eos, ctx, gravity, *show(declared[id(kinds.boundary)]))
+        if wall_state is not None:
+            stages.append(wall_state)
 
     # corrections that are per-particle linear maps share one pass, with the velocity gradient
     fused_gradv = False
@@ -368,7 +379,6 @@ def _assemble(
     if not kinds.density:
         skipped.append(("density diffusion", "no density term in the scheme"))
 
-    gravity = gravity_of(parts.body_forces, dim)
     if np.any(gravity != 0.0):
         names = " + ".join(f.name for f in parts.body_forces)
         stages.append(core.body_force_stage(gravity, ctx, names, *show(Fields(reads=("kind",), writes=(rate("v"),)))))
@@ -381,7 +391,14 @@ def _assemble(
         fields = declared[id(boundary)] | Fields(reads=("x", "m"), writes=(rate("v"),))
         stages.append(core.marker_force_stage(boundary, ctx, *show(fields)))
     if isinstance(boundary, ParticleBoundary):
-        stages.append(core.fixed_walls_stage(ctx, boundary.name, *show(Fields(reads=("kind",), writes=(rate("x"), rate("v"))))))
+        from_fluid = any(s.provider == boundary.name and s.name.startswith("wall state") for s in stages)
+        stages.append(
+            core.fixed_walls_stage(
+                ctx, boundary.name,
+                *show(Fields(reads=("kind",), writes=(rate("x"), rate("v"), *((rate("rho"),) if from_fluid else ())))),
+                from_fluid,
+            )
+        )
     if boundary is not None:
         fix = boundary.post_step(base)
         if fix is not None:

@@ -414,8 +414,14 @@ class Viscosity(Component):
     vanishes_for: ClassVar[tuple[str, ...]] = RIGID_MOTIONS
 
     def kinematic_viscosity(self, rho0: float) -> float | None:
-        """Kinematic viscosity for the viscous time-step criterion, if it has one."""
+        """The kinematic viscosity the model represents [m^2/s], if it has one."""
         return None
+
+    def stability_viscosity(self, rho0: float) -> float | None:
+        """The viscosity of the model's fastest-decaying mode, which the viscous time-step
+        criterion ``dt <= C h^2 / nu`` must use (default: :meth:`kinematic_viscosity`; a
+        term that also damps compression, ``nu (lap v + k grad div v)``, gives ``(1 + k) nu``)."""
+        return self.kinematic_viscosity(rho0)
 
 
 class Inviscid(Viscosity):
@@ -624,7 +630,24 @@ class ParticleBoundary(Boundary):
     near a wall see a full support) with fixed positions and velocities; their
     density evolves by the continuity equation and their pressure pushes the fluid
     (dynamic boundary particles). The assembly adds the field ``kind`` (0 fluid,
-    1 wall); ``ctx.is_wall(P, i)`` reads it."""
+    1 wall); ``ctx.is_wall(P, i)`` reads it, and, when a component reads it, the
+    field ``vwall``: the velocity the scene prescribes for each wall particle (a
+    lid, a sliding plate), constant in time.
+
+    A boundary may instead *set* the wall particles' state from the fluid next to
+    them at the start of every rate evaluation (:meth:`compile_wall_state`): the
+    assembly runs that function right after the equation of state, before every
+    other stage, so that kernel corrections, velocity gradients, stresses and the
+    formulation's pair terms all see the walls' new pressure, density and velocity."""
+
+    def compile_wall_state(self, ctx: CompileContext, gravity: tuple[float, float, float], eos_state: Any) -> Any:
+        """An optional ``update(P, offsets, indices, h) -> None``, called from Python
+        (its loops compiled, e.g. with :func:`sphkit.jit.njit_parallel`), that writes the wall
+        particles' fields (those :meth:`fields` declares as written) from their fluid
+        neighbours; ``gravity`` is the scheme's summed body force ``(gx, gy, gz)`` and
+        ``eos_state(rho) -> (p, c)`` the compiled equation of state. ``None`` (the
+        default): the walls keep their own state (dynamic boundary particles)."""
+        return None
 
 
 class ForceBoundary(Boundary):

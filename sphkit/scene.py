@@ -47,13 +47,29 @@ class ReportHints:
 @dataclass
 class Walls:
     """Wall particles a scene declares: positions ``[nw, dim]``, masses and initial
-    densities ``[nw]`` and their spacing. The scheme's boundary component decides
-    how they act (as SPH particles, or as force markers)."""
+    densities ``[nw]``, their spacing and, optionally, the velocity ``v [nw, dim]``
+    each wall particle moves with (a lid or a sliding plate; zero when ``None``).
+    The scheme's boundary component decides how they act (as SPH particles, or as
+    force markers). Wall particles keep their positions: a velocity is the velocity
+    of a wall that slides along itself (a lid, a plate), which the fluid next to it
+    sees in every pair term and, with a no-slip wall, in the viscous term."""
 
     x: np.ndarray
     m: np.ndarray
     rho: np.ndarray
     spacing: float
+    v: np.ndarray | None = None
+    #: The nearest point of the wall surface (the fluid domain's boundary) to each wall
+    #: particle, ``[nw, dim]``, for boundaries that mirror the fluid across the wall
+    #: (``generalised_wall`` with ``velocity: no_slip_fit``); ``None`` if the scene does
+    #: not know its surface.
+    surface: np.ndarray | None = None
+
+    def velocity(self, dim: int) -> np.ndarray:
+        """The walls' velocity ``[nw, dim]`` (zeros for walls at rest)."""
+        if self.v is None:
+            return np.zeros((self.n, dim))
+        return np.ascontiguousarray(self.v, dtype=np.float64).reshape(self.n, dim)
 
     @property
     def n(self) -> int:

@@ -18,7 +18,7 @@ import numpy as np
 from sphkit.assembly import Buffers, Pipeline, SchemeParts, assemble, gravity_of
 from sphkit.components import ForceBoundary, Integrator, Metric, ParticleBoundary
 from sphkit.energy import EnergyMeter, EnergyParts, energy_balance
-from sphkit.errors import SphkitError
+from sphkit.errors import ConfigError, Problem, SphkitError
 from sphkit.integrate import System, restore_stepper, stepper_state
 from sphkit.cores import CoreShare
 from sphkit.jit import njit, njit_parallel, njit_particles, prange, threads_for_pairs
@@ -225,6 +225,26 @@ class Simulation:
             P[setup.n :, lay.offset("rho")] = rho_walls
             P[setup.n :, lay.offset("m")] = walls.m if setup.walls_p is None else walls.m * rho_walls / setup.rho0
             P[setup.n :, lay.offset("kind")] = 1.0
+            P[setup.n :, lay["v"].slice] = walls.velocity(setup.dim)
+            if "vwall" in lay:
+                P[setup.n :, lay["vwall"].slice] = walls.velocity(setup.dim)
+            if "xwall" in lay:
+                P[setup.n :, lay["xwall"].slice] = walls.x
+            if "wall_offset" in lay:
+                if walls.surface is None:
+                    raise ConfigError(
+                        [
+                            Problem(
+                                f"boundary {boundary.name!r} mirrors the fluid across the wall surface, but the scene "
+                                "gives no surface points for its walls (Walls.surface)",
+                                path=("scheme", "boundaries"),
+                                expected="a wall treatment that needs no surface (e.g. generalised_wall with "
+                                "velocity: no_slip, or dynamic_boundary), or a scene that gives its wall surface",
+                            )
+                        ]
+                    )
+                surface = np.asarray(walls.surface, dtype=np.float64).reshape(walls.n, setup.dim)
+                P[setup.n :, lay["wall_offset"].slice] = walls.x - surface
         self.P = P
         self.ids = np.arange(n, dtype=np.int64)
         self.kd = self.pipeline.chain.allocate(n)
@@ -255,7 +275,7 @@ class Simulation:
         self.stepper = integrator.make_stepper(self.system)
         self.integrator = integrator
         self.timestep = timestep
-        self.nu = parts.viscosity.kinematic_viscosity(setup.rho0)
+        self.nu = parts.viscosity.stability_viscosity(setup.rho0)
         self.metrics = list(metrics)
         self.watchdog = watchdog or Watchdog()
         gravity = gravity_of(parts.body_forces, self.dim)[: self.dim]

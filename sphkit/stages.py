@@ -22,6 +22,7 @@ from sphkit.components import (
     ForceBoundary,
     Formulation,
     KernelCorrection,
+    ParticleBoundary,
     StateCorrection,
     StressViscosity,
     VelocityFilter,
@@ -85,9 +86,14 @@ class PostStep:
 # -- rate-evaluation stages ---------------------------------------------------------------
 
 
+def eos_state(eos: EquationOfState, rho0: float) -> Any:
+    """The EOS as one compiled ``state(rho) -> (p, c)``."""
+    combined = eos.state_function(rho0)
+    return as_compiled(combined) if combined is not None else _state_of(*eos.functions(rho0))
+
+
 def eos_stage(eos: EquationOfState, ctx: CompileContext, reads: Names, writes: Names) -> Stage:
-    combined = eos.state_function(ctx.rho0)
-    state = as_compiled(combined) if combined is not None else _state_of(*eos.functions(ctx.rho0))
+    state = eos_state(eos, ctx.rho0)
     orho, op, oc = ctx.off("rho"), ctx.off("p"), ctx.off("c")
 
     @njit_particles
@@ -110,6 +116,24 @@ def _state_of(pressure: Any, sound_speed: Any) -> Any:
         return pressure(rho), sound_speed(rho)
 
     return state
+
+
+def wall_state_stage(
+    boundary: ParticleBoundary, eos: EquationOfState, ctx: CompileContext, gravity: np.ndarray, reads: Names, writes: Names
+) -> Stage | None:
+    """The boundary's update of the wall particles from their fluid neighbours
+    (:meth:`sphkit.components.ParticleBoundary.compile_wall_state`), or ``None`` when it has none."""
+    update = boundary.compile_wall_state(ctx, tuple(float(a) for a in gravity), eos_state(eos, ctx.rho0))
+    if update is None:
+        return None
+
+    def run(b: Buffers) -> None:
+        update(b.P, b.offsets, b.indices, b.h)
+
+    return Stage(
+        f"wall state {boundary.name}", boundary.name, "pairs", reads, writes, run,
+        note="wall particles from their fluid neighbours, before every other stage",
+    )
 
 
 def prepass_stage(corrections: Sequence[KernelCorrection], chain: KernelChain, reads: Names, writes: Names) -> Stage:
@@ -282,9 +306,10 @@ def body_force_stage(g: np.ndarray, ctx: CompileContext, names: str, reads: Name
     return Stage(f"body force {names}", names, "particles", reads, writes, run, note=f"g = ({vector}) m/s^2")
 
 
-def fixed_walls_stage(ctx: CompileContext, name: str, reads: Names, writes: Names) -> Stage:
+def fixed_walls_stage(ctx: CompileContext, name: str, reads: Names, writes: Names, state_from_fluid: bool = False) -> Stage:
     dim, is_wall = ctx.dim, ctx.is_wall
-    ox, ov = ctx.off("x"), ctx.off("v")
+    ox, ov, orho = ctx.off("x"), ctx.off("v"), ctx.off("rho")
+    set_from_fluid = bool(state_from_fluid)
 
     @njit_particles
     def fixed(P: np.ndarray, R: np.ndarray) -> None:
@@ -293,13 +318,18 @@ def fixed_walls_stage(ctx: CompileContext, name: str, reads: Names, writes: Name
                 for a in range(dim):
                     R[i, ox + a] = 0.0
                     R[i, ov + a] = 0.0
+                if set_from_fluid:
+                    R[i, orho] = 0.0
 
     def run(b: Buffers) -> None:
         fixed(b.P, b.R)
 
     return Stage(
         "fixed wall particles", name, "particles", reads, writes, run,
-        note="wall particles keep position and velocity; their density follows the continuity equation",
+        note="wall particles keep their positions; pressure, density and velocity from the fluid at every "
+        "evaluation (the wall-state stage), so their own rates are zero"
+        if state_from_fluid
+        else "wall particles keep position and velocity; their density follows the continuity equation",
     )
 
 

@@ -191,6 +191,11 @@ def rule_statement(rule: Any) -> str:
             f"{rule.method} beats {rule.other} if its |{rule.measure}| at {at} is lower "
             f"in at least {rule.at_least} of {rule.of} seeds"
         )
+    if getattr(rule, "within", None) is not None:
+        return (
+            f"{rule.method} behaves like {rule.other} if their mean |{rule.measure}| at {at} differ by at most "
+            f"{rule.within * 100:g} % of the larger"
+        )
     return (
         f"{rule.method} behaves like {rule.other} if the mean of their per-seed difference in "
         f"|{rule.measure}| at {at} is within the seed spread"
@@ -246,12 +251,22 @@ def _decide_one(rule: Any, measure: str, variants: Mapping[str, Mapping[tuple[An
         name, lost = unstable[0]
         statuses = sorted({(mine if name == rule.method else theirs)[s].status for s in lost})
         return "not decidable", f"{name} {'/'.join(statuses)} in {len(lost)} of {n} seeds (before {at})"
-    if n < 2:
+    within = getattr(rule, "within", None)
+    if n < 2 and within is None:
         return "not decidable", "one case per variant here: no seed spread to compare with"
     em = [abs(value_at(mine[s], measure, rule.time) or math.nan) for s in seeds]
     eo = [abs(value_at(theirs[s], measure, rule.time) or math.nan) for s in seeds]
     if any(math.isnan(v) for v in em + eo):
         return "not decidable", f"{measure} is missing at {at} in some seeds"
+    if within is not None:
+        a, b = sum(em) / n, sum(eo) / n
+        gap = abs(a - b) / max(a, b) if max(a, b) > 0 else 0.0
+        cases = "one case each" if n == 1 else f"means over {n} cases"
+        detail = (
+            f"|{measure}| {_pct(a)} against {_pct(b)}: they differ by {gap * 100:.1f} % of the larger "
+            f"(allowed {within * 100:g} %; {cases})"
+        )
+        return ("holds" if gap <= within else "fails"), detail
     diff = Spread.of([a - b for a, b in zip(em, eo)])
     sa, sb = Spread.of(em), Spread.of(eo)
     assert diff is not None and sa is not None and sb is not None

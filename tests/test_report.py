@@ -12,7 +12,7 @@ from sphkit.output import write_csv, write_json
 from sphkit.report import write_report
 from sphkit.run.casedir import collect_results
 from sphkit.study.model import ClaimRule
-from sphkit.verdicts import Spread, by_layout, decide, layout_label, seed_of, seed_statistics, value_at, win_fractions
+from sphkit.verdicts import Spread, by_layout, decide, layout_label, rule_statement, seed_of, seed_statistics, value_at, win_fractions
 
 T = 8.0e-3
 
@@ -135,6 +135,20 @@ def test_alike_within_and_beyond_the_seed_spread(tmp_path):
     far = decide(ClaimRule(rule="alike", method="c", other="a", measure="ab_error_map", time=T), results, "x")
     assert near.outcome == "holds" and "mean difference +0.20 % against a seed spread of 1.29 %" in near.detail
     assert far.outcome == "fails" and "+5.00 %" in far.detail
+
+
+def test_alike_within_a_relative_tolerance_decides_one_case_per_variant(tmp_path):
+    _case(tmp_path, "a", 1, 0.010)
+    _case(tmp_path, "b", 1, 0.012)  # 0.2 % apart: a sixth of the larger
+    _case(tmp_path, "c", 1, 0.020)  # half of the larger
+    results = collect_results(tmp_path)
+    spread = ClaimRule(rule="alike", method="b", other="a", measure="ab_error_map", time=T)
+    assert decide(spread, results, "x").outcome == "not decidable"  # one case: no seed spread
+    near = decide(spread.model_copy(update={"within": 0.25}), results, "x")
+    far = decide(ClaimRule(rule="alike", method="c", other="a", measure="ab_error_map", time=T, within=0.25), results, "x")
+    assert near.outcome == "holds" and "differ by 16.7 % of the larger (allowed 25 %; one case each)" in near.detail
+    assert far.outcome == "fails" and "1.00 %" in far.detail and "2.00 %" in far.detail
+    assert "differ by at most 25 % of the larger" in rule_statement(near.rule)
 
 
 def test_the_report_states_the_rules_verdicts_statistics_and_energy(study_dir):

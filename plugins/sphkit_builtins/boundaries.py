@@ -1,14 +1,18 @@
 """Solid walls and body forces: dynamic boundary particles (Crespo et al. 2007), the
+generalised wall of Adami, Hu & Adams (2012) with its no-slip velocity, the
 repulsive-force wall of Monaghan & Kajtar (2009), and gravity."""
 
 from __future__ import annotations
 
 import math
+from typing import Literal
 
+import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import BodyForce, Fields, ForceBoundary, ParticleBoundary
+from sphkit.components import BodyForce, Fields, FieldSpec, ForceBoundary, ParticleBoundary
+from sphkit.jit import njit, njit_parallel, prange
 
 
 class DynamicBoundaryParams(ParamsModel):
@@ -57,6 +61,254 @@ class DynamicBoundary(ParticleBoundary):
                     P[i, orho] = rho0
 
         return fix
+
+
+#: The field in which a ``no_slip_fit`` wall particle keeps its fitted velocity gradient.
+WALL_GRADIENT = "wall_gradient"
+
+
+class GeneralisedWallParams(ParamsModel):
+    velocity: Literal["no_slip", "no_slip_fit", "free_slip"] = Field(
+        "no_slip",
+        description="'no_slip': the wall particles carry 2 v_wall - v~ with v~ the fluid's Shepard average "
+        "around them (Adami et al.); 'no_slip_fit': they carry v_wall + B (x_w - s_w), the linear "
+        "continuation through v_wall on the wall surface (s_w the nearest surface point, which the scene "
+        "must give) with the gradient B fitted to the fluid neighbours, exact for a linear profile; "
+        "'free_slip': they carry v~ (no shear from the wall)",
+    )
+    newton_steps: int = Field(
+        4, ge=1, le=50, description="Newton steps that invert the EOS for the wall density (one suffices for a linear EOS)"
+    )
+
+
+class GeneralisedWall(ParticleBoundary):
+    """Generalised wall boundary condition of Adami, Hu & Adams (2012), with a
+    no-slip velocity exact for linear profiles as an option.
+
+    Wall particles sit in every SPH sum, as dynamic boundary particles do, but
+    their state is not their own: at the start of every rate evaluation each
+    wall particle ``w`` takes it from its fluid neighbours ``f``, with the plain
+    kernel ``W_wf`` as weight:
+
+    .. math::
+        p_w = \\frac{\\sum_f p_f W_{wf} + \\mathbf g\\cdot\\sum_f \\rho_f \\mathbf r_{wf} W_{wf}}{\\sum_f W_{wf}},
+        \\qquad \\tilde{\\mathbf v}_w = \\frac{\\sum_f \\mathbf v_f W_{wf}}{\\sum_f W_{wf}},
+        \\qquad \\mathbf v_w = 2\\,\\mathbf v^{wall}_w - \\tilde{\\mathbf v}_w
+
+    with ``r_wf = x_w - x_f`` and ``g`` the scheme's body force (the walls do not
+    accelerate: a lid or a plate slides at a constant velocity ``v^wall``, which
+    the scene prescribes). The pressure makes still water press on the walls
+    hydrostatically; the density is the EOS's inverse at ``p_w`` (Newton's
+    method with ``dp/drho = c^2``), so that the pair terms that read ``rho_w``
+    see a consistent wall. Every pair term sees the velocity: the viscous
+    term's shear (Morris, the Monaghan term on all pairs, the velocity gradient
+    of a Newtonian stress) and the continuity equation's normal velocity,
+    which turns an approaching fluid particle into an approaching wall.
+
+    The Shepard velocity ``v~`` is the fluid's velocity at the mean position
+    of the wall particle's fluid neighbours, a spacing or two inside the fluid,
+    not at its mirror image: along a shear profile ``u = s y`` the wall
+    particles carry ``-s y_bar`` instead of ``-s d`` (``d`` their depth below
+    the wall), so the no-slip point lies below the wall (a slip length of
+    order ``h``). ``velocity: no_slip_fit`` removes that error: with the
+    nearest point ``s_w`` of the wall surface, which the scene gives
+    (``Walls.surface``), each velocity component is the least-squares line
+    through ``v_wall`` at ``s_w``,
+
+    .. math::
+        \\mathbf v_w = \\mathbf v^{wall}_w + \\mathbf B_w (\\mathbf x_w - \\mathbf s_w),\\qquad
+        \\mathbf B_w = \\arg\\min \\sum_f W_{wf}\\,
+            \\big|\\mathbf v_f - \\mathbf v^{wall}_w - \\mathbf B (\\mathbf x_f - \\mathbf s_w)\\big|^2,
+
+    exact for any linear profile through the wall's velocity (one row of fluid
+    neighbours suffices: the value at ``s_w`` is fixed). Where the fit is
+    singular (fewer fluid neighbours than dimensions, a corner) the Shepard
+    form is used. ``free_slip`` gives the walls ``v~`` (no shear from the
+    wall).
+
+    A wall particle with no fluid neighbour keeps the background pressure
+    (the EOS at ``rho0``) and the wall's velocity. Wall particles keep their
+    positions; their density's own rate is unused (it is reset every
+    evaluation). Use as many rows of wall particles as the kernel's support
+    reaches (three at ``h = 1.3 dx`` with the cubic spline; four leave a margin
+    for the walls' own velocity gradients).
+    """
+
+    name = "generalised_wall"
+    description = "Adami-Hu-Adams generalised wall: pressure extrapolated from the fluid, no-slip or free-slip velocity"
+    reference = "Adami, Hu & Adams (2012), J. Comput. Phys. 231, 7057, doi:10.1016/j.jcp.2012.05.005"
+    Params = GeneralisedWallParams
+    params: GeneralisedWallParams
+    examples = ({}, {"velocity": "free_slip"}, {"velocity": "no_slip_fit"})
+
+    def fields(self, dim: int) -> Fields:
+        reads = ("x", "v", "rho", "p", "kind", "vwall", "xwall")
+        if self.params.velocity != "no_slip_fit":
+            return Fields(reads=reads, writes=("p", "c", "rho", "v", "x"))
+        spec = FieldSpec(
+            WALL_GRADIENT,
+            "tensor",
+            description="the velocity gradient a no-slip wall particle continues the fluid with, row-major [1/s]",
+        )
+        return Fields(reads=(*reads, "wall_offset"), writes=("p", "c", "rho", "v", "x", WALL_GRADIENT), adds=(spec,))
+
+    def post_step(self, ctx):  # type: ignore[no-untyped-def]
+        """The wall particles back at their places. An integrator moves a particle with
+        its velocity less the position rate's deficit, taken at the step's evaluation;
+        a wall particle's velocity changes between evaluations (it is the fluid's,
+        reflected), so the two no longer cancel and the wall would creep."""
+        ox, oxw, dim, is_wall = ctx.off("x"), ctx.off("xwall"), ctx.dim, ctx.is_wall
+
+        def anchor(P):  # type: ignore[no-untyped-def]
+            for i in range(P.shape[0]):
+                if is_wall(P, i):
+                    for a in range(dim):
+                        P[i, ox + a] = P[i, oxw + a]
+
+        return anchor
+
+    def compile_wall_state(self, ctx, gravity, eos_state):  # type: ignore[no-untyped-def]
+        gx, gy, gz = (float(a) for a in gravity)
+        dim, cut = ctx.dim, ctx.cut
+        value, separation, is_wall = ctx.kernel.value, ctx.separation, ctx.is_wall
+        ov, orho, op, oc, ovw = ctx.off("v"), ctx.off("rho"), ctx.off("p"), ctx.off("c"), ctx.off("vwall")
+        mode = ("no_slip", "no_slip_fit", "free_slip").index(self.params.velocity)
+        oe = ctx.off("wall_offset") if mode == 1 else ov  # (unused unless fitting)
+        og = ctx.off(WALL_GRADIENT) if mode == 1 else ov
+        steps = int(self.params.newton_steps)
+        rho0 = float(ctx.rho0)
+        p_rest = float(eos_state(rho0)[0])
+
+        @njit(inline="always")
+        def density_at(p, rho):  # type: ignore[no-untyped-def]
+            """The EOS's inverse at ``p`` by Newton's method from ``rho`` (dp/drho = c^2)."""
+            for _ in range(steps):
+                q, c = eos_state(rho)
+                if c <= 0.0:
+                    break
+                step = (q - p) / (c * c)
+                rho -= step
+                if rho <= 0.0:
+                    rho = 1e-3 * rho0
+                if abs(step) <= 1e-14 * rho:
+                    break
+            return rho
+
+        @njit_parallel
+        def from_fluid(P, offsets, indices, h):  # type: ignore[no-untyped-def]
+            for i in prange(P.shape[0]):
+                if not is_wall(P, i):
+                    continue
+                sw = 0.0
+                sp = 0.0
+                sg = 0.0
+                sv = np.zeros(3)
+                M = np.zeros((3, 3))
+                b = np.zeros((3, 3))  # b[a] = sum w (v_a - vwall_a) delta
+                e = np.zeros(3)
+                if mode == 1:
+                    for a in range(dim):
+                        e[a] = P[i, oe + a]
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = indices[k]
+                    if is_wall(P, j):
+                        continue
+                    rx, ry, rz, r = separation(P, i, j)
+                    if r >= cut * h:
+                        continue
+                    w = value(r, h)
+                    sw += w
+                    sp += P[j, op] * w
+                    sg += P[j, orho] * (gx * rx + gy * ry + gz * rz) * w
+                    for a in range(dim):
+                        sv[a] += P[j, ov + a] * w
+                    if mode == 1:
+                        # delta = x_f - s_w = (x_f - x_w) + (x_w - s_w)
+                        d0 = e[0] - rx
+                        d1 = e[1] - ry
+                        d2 = e[2] - rz
+                        for a in range(dim):
+                            du = w * (P[j, ov + a] - P[i, ovw + a])
+                            b[a, 0] += du * d0
+                            b[a, 1] += du * d1
+                            b[a, 2] += du * d2
+                        M[0, 0] += w * d0 * d0
+                        M[0, 1] += w * d0 * d1
+                        M[1, 1] += w * d1 * d1
+                        M[0, 2] += w * d0 * d2
+                        M[1, 2] += w * d1 * d2
+                        M[2, 2] += w * d2 * d2
+                if sw > 0.0:
+                    p = (sp + sg) / sw
+                    for a in range(dim):
+                        sv[a] /= sw
+                else:
+                    p = p_rest
+                    for a in range(dim):
+                        sv[a] = P[i, ovw + a]
+                rho = density_at(p, P[i, orho])
+                P[i, orho] = rho
+                P[i, op], P[i, oc] = eos_state(rho)
+                fitted = False
+                if mode == 1 and sw > 0.0:
+                    M[1, 0] = M[0, 1]
+                    M[2, 0] = M[0, 2]
+                    M[2, 1] = M[1, 2]
+                    if dim < 3:
+                        M[2, 2] = 1.0
+                    if dim < 2:
+                        M[1, 1] = 1.0
+                    scale = M[0, 0] + M[1, 1] + M[2, 2]
+                    det = np.linalg.det(M)
+                    if scale > 0.0 and det > 1e-8 * scale * scale * scale:
+                        inv = np.linalg.inv(M)
+                        for a in range(dim):
+                            grad = inv @ b[a]
+                            P[i, ov + a] = P[i, ovw + a] + grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2]
+                            for c in range(dim):
+                                P[i, og + a * dim + c] = grad[c]
+                        fitted = True
+                if mode == 1 and not fitted:
+                    P[i, og] = np.nan  # no fit here: the second pass takes the neighbours'
+                if not fitted:
+                    for a in range(dim):
+                        P[i, ov + a] = sv[a] if mode == 2 else 2.0 * P[i, ovw + a] - sv[a]
+
+        @njit_parallel
+        def deeper(P, offsets, indices, h):  # type: ignore[no-untyped-def]
+            """Wall particles without a fit (too deep for fluid neighbours, or singular)
+            continue the fluid with the kernel-weighted mean gradient of the wall
+            neighbours that have one, so every row the kernel reaches is on the line."""
+            for i in prange(P.shape[0]):
+                if not is_wall(P, i) or P[i, og] == P[i, og]:
+                    continue
+                sw = 0.0
+                grad = np.zeros(9)
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = indices[k]
+                    if not is_wall(P, j) or P[j, og] != P[j, og]:
+                        continue
+                    _rx, _ry, _rz, r = separation(P, i, j)
+                    if r >= cut * h:
+                        continue
+                    w = value(r, h)
+                    sw += w
+                    for c in range(dim * dim):
+                        grad[c] += w * P[j, og + c]
+                if sw <= 0.0:
+                    continue
+                for a in range(dim):
+                    va = P[i, ovw + a]
+                    for c in range(dim):
+                        va += grad[a * dim + c] / sw * P[i, oe + c]
+                    P[i, ov + a] = va
+
+        def update(P, offsets, indices, h):  # type: ignore[no-untyped-def]
+            from_fluid(P, offsets, indices, h)
+            if mode == 1:
+                deeper(P, offsets, indices, h)
+
+        return update
 
 
 class RepulsiveWallParams(ParamsModel):
@@ -204,5 +456,5 @@ class Gravity(BodyForce):
 
 @hookimpl
 def sphkit_register(registry: Registry) -> None:
-    for cls in (DynamicBoundary, RepulsiveWall, Gravity):
+    for cls in (DynamicBoundary, GeneralisedWall, RepulsiveWall, Gravity):
         registry.add(cls)

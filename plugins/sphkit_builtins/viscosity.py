@@ -181,6 +181,13 @@ class MonaghanArtificial(PairViscosity):
     def kinematic_viscosity(self, rho0: float) -> float | None:
         return self.params.nu
 
+    def stability_viscosity(self, rho0: float) -> float | None:
+        """``3 nu``: the all-pairs term is ``nu (lap v + 2 grad div v)``, so a compression
+        wave decays at ``3 nu k^2``. With walls that reflect the normal velocity
+        (``generalised_wall``) the plain ``0.125 h^2 / nu`` step blew up a Poiseuille
+        channel within 40 steps; a third of it is stable."""
+        return None if self.params.nu is None else 3.0 * float(self.params.nu)
+
 
 class NewtonianParams(ParamsModel):
     mu: float = Field(1.0e-3, ge=0.0, allow_inf_nan=False, description="dynamic viscosity [Pa s] (water: 1e-3)")

@@ -370,7 +370,9 @@ class ClaimRule(_Model):
     least ``at_least`` of every ``of`` seeds (a seed where only ``other`` stopped early
     counts as a win). ``alike``: ``method`` behaves like ``other`` if the mean of their
     per-seed difference in ``|measure|`` is within the seed spread (the larger standard
-    deviation of the two over seeds); not decidable when either stopped early on a seed.
+    deviation of the two over seeds), or, with ``within``, if their mean ``|measure|``
+    differ by at most that fraction of the larger; not decidable when either stopped
+    early on a seed.
     """
 
     rule: Literal["beats", "alike"]
@@ -381,6 +383,14 @@ class ClaimRule(_Model):
     at_least: int = Field(7, ge=1, description="beats: wins needed in every `of` seeds")
     of: int = Field(8, ge=1, description="beats: the number of seeds `at_least` counts in")
     also: list[str] = Field(default_factory=list, description="other measures the verdict is shown for")
+    within: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="alike: instead of the seed spread, a relative tolerance: method behaves like other if their "
+        "mean |measure| differ by at most this fraction of the larger (0.25: by a quarter); decidable with one "
+        "case per variant (a deterministic scene)",
+    )
 
 
 class ReportConfig(_Model):

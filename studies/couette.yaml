@@ -1,0 +1,78 @@
+# Plane Couette flow: a channel L = 1 mm wide, periodic in x, water (nu = 1e-6 m^2/s) at rest
+# whose top wall slides at U = 1.25e-5 m/s from t = 0 (Re = U L / nu = 0.0125), to the steady
+# linear profile, against the exact series solution in time. Run to t = 1 s = one viscous
+# time L^2/nu:
+#
+#   sphkit study run studies/couette.yaml
+#
+# The variants, walls and resolutions of studies/poiseuille.yaml, without the body force:
+# the moving wall's particles carry the plate's velocity (the scene's Walls.v), which the
+# no-slip walls continue the fluid's profile through. c0 = 10 U.
+study: couette
+description: >
+  Plane Couette flow (L = 1 mm, nu = 1e-6 m^2/s, U = 1.25e-5 m/s, Re = 0.0125) from rest to
+  steady state against the series solution: standard and corrected methods with artificial,
+  Morris and Newtonian viscosity, transport velocity, three wall treatments, 20-60 across.
+reference: "e.g. Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214, doi:10.1006/jcph.1997.5776 (the series: Batchelor 1967, sec. 4.3)"
+
+scene:
+  name: couette
+  width: 1.0e-3
+  n_across: 20
+  nu: 1.0e-6
+  wall_speed: 1.25e-5
+  rho0: 1000.0
+  wall_layers: 4
+
+scheme:
+  kernel: cubic_spline
+  h_factor: 1.3
+  eos: {name: linear, c0: 1.25e-4}
+  formulation: symmetric
+  viscosity: {name: morris_laminar, mu: 1.0e-3}
+  corrections: []
+  integrator: predictor_corrector
+  timestep: {mode: adaptive, cfl: 0.3}
+  boundaries: [{name: generalised_wall, velocity: no_slip_fit}]
+
+variants:
+  standard_morris: {}
+  standard_artificial:
+    viscosity: {name: monaghan_artificial, pairs: all, nu: 1.0e-6}
+  corrected:
+    formulation: stress_divergence
+    viscosity: {name: newtonian, mu: 1.0e-3}
+    corrections: [kernel_renormalisation, gradient_correction]
+  corrected_artificial:
+    formulation: stress_divergence
+    viscosity: {name: monaghan_artificial, pairs: all, nu: 1.0e-6}
+    corrections: [kernel_renormalisation, gradient_correction]
+  transport:
+    formulation: transport_velocity
+  standard_morris_shepard_wall:
+    boundaries: [{name: generalised_wall, velocity: no_slip}]
+  standard_morris_dynamic_wall:
+    boundaries: [dynamic_boundary]
+
+sweep:
+  product:
+    scene.n_across: [20, 40, 60]
+
+run:
+  t_end: 1.0
+  output_times: [0.25, 0.5, 1.0]
+  series_interval: 0.02
+  watchdog: {energy_growth: null}
+
+outputs:
+  dir: results/couette
+  snapshots: none
+
+report:
+  title: "Plane Couette flow against the series solution: viscous terms, walls and convergence"
+  # The paper's second conclusion ("whether the viscosity is introduced artificially or the
+  # viscous terms are solved barely matters for the accuracy"), decided per resolution by the
+  # steady L-infinity velocity error: the two viscosities of each method alike within a quarter.
+  claim:
+    - {rule: alike, method: corrected_artificial, other: corrected, measure: u_error_linf, time: 1.0, within: 0.25, also: [u_error_rms]}
+    - {rule: alike, method: standard_artificial, other: standard_morris, measure: u_error_linf, time: 1.0, within: 0.25, also: [u_error_rms]}

@@ -1,0 +1,77 @@
+# The lid-driven cavity at Re = 100 (L = 1 m, U = 1 m/s, nu = 0.01 m^2/s, rho0 = 1) from rest
+# to t = 10 L/U, against the centreline profiles of Ghia, Ghia & Shin (1982): u along x = L/2
+# and v along y = L/2, interpolated from the fluid particles by a local quadratic fit at Ghia's
+# points, their RMS deviation over U (the larger of the two is the primary error).
+#
+#   sphkit study run studies/lid_driven_cavity.yaml
+#
+# The variants of studies/poiseuille.yaml on the cavity: the transport-velocity formulation
+# with Morris viscosity and summation density (PySPH's cavity.py scheme), the standard method
+# with Morris and with artificial (all pairs, mapped to nu) viscosity, the corrected method
+# with the Newtonian stress of eq. 16 and with artificial viscosity. Walls: generalised_wall
+# with Adami's Shepard no-slip velocity (the fitted one loses a particle through the lid at
+# the top-right corner by t = 2 at nx 25); the lid's particles carry (U, 0). c0 = 10 U (as PySPH).
+# nx = 25 and 50; studies/lid_driven_cavity_convergence.yaml refines the best scheme to 100.
+study: lid_driven_cavity
+description: >
+  Lid-driven cavity at Re 100 to t = 10 L/U against Ghia et al. (1982): transport velocity,
+  standard and corrected methods with Morris, artificial and Newtonian viscosity, nx 25 and 50.
+reference: "Ghia, Ghia & Shin (1982), J. Comput. Phys. 48, 387, doi:10.1016/0021-9991(82)90058-4"
+
+scene:
+  name: lid_driven_cavity
+  nx: 25
+  re: 100
+  size: 1.0
+  lid_speed: 1.0
+  rho0: 1.0
+  wall_layers: 4
+
+scheme:
+  kernel: cubic_spline
+  h_factor: 1.3
+  eos: {name: linear, c0: 10.0}
+  formulation: symmetric
+  viscosity: {name: morris_laminar, mu: 0.01}
+  corrections: []
+  integrator: predictor_corrector
+  timestep: {mode: adaptive, cfl: 0.3}
+  boundaries: [{name: generalised_wall, velocity: no_slip}]
+
+variants:
+  transport:
+    formulation: transport_velocity
+    corrections: [summation_density]
+  standard_morris: {}
+  standard_artificial:
+    viscosity: {name: monaghan_artificial, pairs: all, nu: 0.01}
+  corrected:
+    formulation: stress_divergence
+    viscosity: {name: newtonian, mu: 0.01}
+    corrections: [kernel_renormalisation, gradient_correction]
+  corrected_artificial:
+    formulation: stress_divergence
+    viscosity: {name: monaghan_artificial, pairs: all, nu: 0.01}
+    corrections: [kernel_renormalisation, gradient_correction]
+
+sweep:
+  product:
+    scene.nx: [25, 50]
+
+run:
+  t_end: 10.0
+  output_times: [2.0, 5.0, 10.0]
+  series_interval: 0.1
+  watchdog: {energy_growth: null}
+
+outputs:
+  dir: results/lid_driven_cavity
+  snapshots: vtu
+
+report:
+  title: "Lid-driven cavity at Re 100 against Ghia, Ghia & Shin (1982)"
+  # The paper's second conclusion on the cavity: the two viscosities of each method alike
+  # (their RMS deviations from Ghia at t = 10 within a quarter of each other).
+  claim:
+    - {rule: alike, method: corrected_artificial, other: corrected, measure: profile_error, time: 10.0, within: 0.25, also: [u_rms_error, v_rms_error]}
+    - {rule: alike, method: standard_artificial, other: standard_morris, measure: profile_error, time: 10.0, within: 0.25, also: [u_rms_error, v_rms_error]}
