@@ -640,6 +640,12 @@ class ParticleBoundary(Boundary):
     other stage, so that kernel corrections, velocity gradients, stresses and the
     formulation's pair terms all see the walls' new pressure, density and velocity."""
 
+    def slip(self) -> Literal["no_slip", "free_slip"]:
+        """Whether fluid flowing along the wall is braked (``no_slip``: the wall particles'
+        velocity is the wall's, or the fluid's reflected about it) or slides
+        (``free_slip``); the conformance kit checks it by the viscous force on a plug flow."""
+        return "no_slip"
+
     def compile_wall_state(self, ctx: CompileContext, gravity: tuple[float, float, float], eos_state: Any) -> Any:
         """An optional ``update(P, offsets, indices, h) -> None``, called from Python
         (its loops compiled, e.g. with :func:`sphkit.jit.njit_parallel`), that writes the wall

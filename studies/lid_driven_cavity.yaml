@@ -1,21 +1,24 @@
 # The lid-driven cavity at Re = 100 (L = 1 m, U = 1 m/s, nu = 0.01 m^2/s, rho0 = 1) from rest
 # to t = 10 L/U, against the centreline profiles of Ghia, Ghia & Shin (1982): u along x = L/2
 # and v along y = L/2, interpolated from the fluid particles by a local quadratic fit at Ghia's
-# points, their RMS deviation over U (the larger of the two is the primary error).
+# 15 interior points of each line, their RMS deviation over U. The primary error is that of the
+# profiles averaged over the last L/U (profile_error_avg: the larger of the two RMS), which the
+# particle noise of a single output does not set.
 #
-#   sphkit study run studies/lid_driven_cavity.yaml
+#   sphkit study run studies/lid_driven_cavity.yaml --workers 2
 #
-# The variants of studies/poiseuille.yaml on the cavity: the transport-velocity formulation
-# with Morris viscosity and summation density (PySPH's cavity.py scheme), the standard method
-# with Morris and with artificial (all pairs, mapped to nu) viscosity, the corrected method
-# with the Newtonian stress of eq. 16 and with artificial viscosity. Walls: generalised_wall
-# with Adami's Shepard no-slip velocity (the fitted one loses a particle through the lid at
-# the top-right corner by t = 2 at nx 25); the lid's particles carry (U, 0). c0 = 10 U (as PySPH).
-# nx = 25 and 50; studies/lid_driven_cavity_convergence.yaml refines the best scheme to 100.
+# About 35 minutes on two cores (the two nx = 100 cases take most of it). The variants of
+# studies/poiseuille.yaml: the transport-velocity formulation with Morris viscosity and
+# summation density (PySPH's cavity.py scheme), with Adami's Shepard no-slip walls and with the
+# fitted no-slip walls; the standard method with Morris and with artificial (all pairs, mapped
+# to nu) viscosity; the corrected method with the Newtonian stress of eq. 16 and with artificial
+# viscosity. The lid's particles (those above the side walls too, as in PySPH) carry (U, 0).
+# c0 = 10 U, as PySPH. nx = 25, 50, 100.
 study: lid_driven_cavity
 description: >
-  Lid-driven cavity at Re 100 to t = 10 L/U against Ghia et al. (1982): transport velocity,
-  standard and corrected methods with Morris, artificial and Newtonian viscosity, nx 25 and 50.
+  Lid-driven cavity at Re 100 to t = 10 L/U against Ghia et al. (1982): transport velocity
+  with two no-slip walls, standard and corrected methods with Morris, artificial and Newtonian
+  viscosity, nx 25, 50 and 100.
 reference: "Ghia, Ghia & Shin (1982), J. Comput. Phys. 48, 387, doi:10.1016/0021-9991(82)90058-4"
 
 scene:
@@ -42,6 +45,10 @@ variants:
   transport:
     formulation: transport_velocity
     corrections: [summation_density]
+  transport_fit_wall:
+    formulation: transport_velocity
+    corrections: [summation_density]
+    boundaries: [{name: generalised_wall, velocity: no_slip_fit}]
   standard_morris: {}
   standard_artificial:
     viscosity: {name: monaghan_artificial, pairs: all, nu: 0.01}
@@ -56,7 +63,7 @@ variants:
 
 sweep:
   product:
-    scene.nx: [25, 50]
+    scene.nx: [25, 50, 100]
 
 run:
   t_end: 10.0
@@ -71,7 +78,7 @@ outputs:
 report:
   title: "Lid-driven cavity at Re 100 against Ghia, Ghia & Shin (1982)"
   # The paper's second conclusion on the cavity: the two viscosities of each method alike
-  # (their RMS deviations from Ghia at t = 10 within a quarter of each other).
+  # (their time-averaged RMS deviations from Ghia within a quarter of each other).
   claim:
-    - {rule: alike, method: corrected_artificial, other: corrected, measure: profile_error, time: 10.0, within: 0.25, also: [u_rms_error, v_rms_error]}
-    - {rule: alike, method: standard_artificial, other: standard_morris, measure: profile_error, time: 10.0, within: 0.25, also: [u_rms_error, v_rms_error]}
+    - {rule: alike, method: corrected_artificial, other: corrected, measure: profile_error_avg, time: 10.0, within: 0.25, also: [profile_error]}
+    - {rule: alike, method: standard_artificial, other: standard_morris, measure: profile_error_avg, time: 10.0, within: 0.25, also: [profile_error]}

@@ -71,10 +71,12 @@ class GeneralisedWallParams(ParamsModel):
     velocity: Literal["no_slip", "no_slip_fit", "free_slip"] = Field(
         "no_slip",
         description="'no_slip': the wall particles carry 2 v_wall - v~ with v~ the fluid's Shepard average "
-        "around them (Adami et al.); 'no_slip_fit': they carry v_wall + B (x_w - s_w), the linear "
-        "continuation through v_wall on the wall surface (s_w the nearest surface point, which the scene "
-        "must give) with the gradient B fitted to the fluid neighbours, exact for a linear profile; "
-        "'free_slip': they carry v~ (no shear from the wall)",
+        "around them (Adami et al.); 'no_slip_fit': along the wall they carry v_wall + B (x_w - s_w), the "
+        "linear continuation through v_wall on the wall surface (s_w the nearest surface point, which the "
+        "scene must give) with the gradient B fitted to the fluid neighbours, exact for a linear profile, "
+        "and across it Adami's reflection; "
+        "'free_slip': they carry v~ along the wall and its approach reflected across it (no shear "
+        "from the wall, no flow through it)",
     )
     newton_steps: int = Field(
         4, ge=1, le=50, description="Newton steps that invert the EOS for the wall density (one suffices for a linear EOS)"
@@ -121,10 +123,18 @@ class GeneralisedWall(ParticleBoundary):
             \\big|\\mathbf v_f - \\mathbf v^{wall}_w - \\mathbf B (\\mathbf x_f - \\mathbf s_w)\\big|^2,
 
     exact for any linear profile through the wall's velocity (one row of fluid
-    neighbours suffices: the value at ``s_w`` is fixed). Where the fit is
-    singular (fewer fluid neighbours than dimensions, a corner) the Shepard
-    form is used. ``free_slip`` gives the walls ``v~`` (no shear from the
-    wall).
+    neighbours suffices: the value at ``s_w`` is fixed), for the components
+    along the wall; the component across it, along ``n = (x_w - s_w)/|x_w - s_w|``,
+    is Adami et al.'s reflection ``(2 v^wall - v~) . n``. The line alone does
+    not hold the fluid off the wall where the profile is not linear: in the
+    lid-driven cavity's top corners it continued a fluid particle's approach
+    into the lid (``dv_n/dn`` of either sign there), and one passed through it by
+    ``t = 2.1 L/U``. Where the fit is singular (fewer fluid neighbours than
+    dimensions) the Shepard form is used. ``free_slip`` gives the walls ``v~``
+    with its component towards the wall reflected (the normal from the wall
+    particle away from the mean of its fluid neighbours): no shear from the
+    wall and no flow through it (the conformance kit caught the first version,
+    ``v~`` itself, letting an approaching fluid through uncompressed).
 
     A wall particle with no fluid neighbour keeps the background pressure
     (the EOS at ``rho0``) and the wall's velocity. Wall particles keep their
@@ -167,6 +177,9 @@ class GeneralisedWall(ParticleBoundary):
 
         return anchor
 
+    def slip(self) -> Literal["no_slip", "free_slip"]:
+        return "free_slip" if self.params.velocity == "free_slip" else "no_slip"
+
     def compile_wall_state(self, ctx, gravity, eos_state):  # type: ignore[no-untyped-def]
         gx, gy, gz = (float(a) for a in gravity)
         dim, cut = ctx.dim, ctx.cut
@@ -203,6 +216,7 @@ class GeneralisedWall(ParticleBoundary):
                 sp = 0.0
                 sg = 0.0
                 sv = np.zeros(3)
+                sr = np.zeros(3)  # sum w (x_w - x_f): out of the fluid, into the wall
                 M = np.zeros((3, 3))
                 b = np.zeros((3, 3))  # b[a] = sum w (v_a - vwall_a) delta
                 e = np.zeros(3)
@@ -222,6 +236,9 @@ class GeneralisedWall(ParticleBoundary):
                     sg += P[j, orho] * (gx * rx + gy * ry + gz * rz) * w
                     for a in range(dim):
                         sv[a] += P[j, ov + a] * w
+                    sr[0] += w * rx
+                    sr[1] += w * ry
+                    sr[2] += w * rz
                     if mode == 1:
                         # delta = x_f - s_w = (x_f - x_w) + (x_w - s_w)
                         d0 = e[0] - rx
@@ -260,19 +277,41 @@ class GeneralisedWall(ParticleBoundary):
                         M[1, 1] = 1.0
                     scale = M[0, 0] + M[1, 1] + M[2, 2]
                     det = np.linalg.det(M)
-                    if scale > 0.0 and det > 1e-8 * scale * scale * scale:
+                    depth = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                    if scale > 0.0 and det > 1e-8 * scale * scale * scale and depth > 0.0:
                         inv = np.linalg.inv(M)
+                        fit = np.zeros(3)
                         for a in range(dim):
                             grad = inv @ b[a]
-                            P[i, ov + a] = P[i, ovw + a] + grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2]
+                            fit[a] = P[i, ovw + a] + grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2]
                             for c in range(dim):
                                 P[i, og + a * dim + c] = grad[c]
+                        # the line along the wall (the shear); across it, Adami's reflection of
+                        # the fluid's mean normal velocity, which holds the fluid off the wall
+                        # wherever the profile is not linear (a corner)
+                        fn = 0.0
+                        sn = 0.0
+                        for a in range(dim):
+                            fn += fit[a] * e[a] / depth
+                            sn += (2.0 * P[i, ovw + a] - sv[a]) * e[a] / depth
+                        for a in range(dim):
+                            P[i, ov + a] = fit[a] + (sn - fn) * e[a] / depth
                         fitted = True
                 if mode == 1 and not fitted:
                     P[i, og] = np.nan  # no fit here: the second pass takes the neighbours'
-                if not fitted:
+                if not fitted and mode == 2:
+                    # free slip: the fluid's velocity along the wall, its approach reflected
+                    # (the normal from the wall particle away from its fluid neighbours)
+                    norm = np.sqrt(sr[0] * sr[0] + sr[1] * sr[1] + sr[2] * sr[2])
+                    vn = 0.0
+                    if norm > 0.0:
+                        for a in range(dim):
+                            vn += (sv[a] - P[i, ovw + a]) * sr[a] / norm
                     for a in range(dim):
-                        P[i, ov + a] = sv[a] if mode == 2 else 2.0 * P[i, ovw + a] - sv[a]
+                        P[i, ov + a] = sv[a] - (2.0 * vn * sr[a] / norm if norm > 0.0 else 0.0)
+                elif not fitted:
+                    for a in range(dim):
+                        P[i, ov + a] = 2.0 * P[i, ovw + a] - sv[a]
 
         @njit_parallel
         def deeper(P, offsets, indices, h):  # type: ignore[no-untyped-def]

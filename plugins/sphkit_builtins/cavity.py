@@ -4,6 +4,7 @@ profiles and the local quadratic fit that reads a velocity off the particles at 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from functools import lru_cache
 from itertools import combinations_with_replacement
 from pathlib import Path
@@ -327,14 +328,15 @@ class LidDrivenCavity(Scene):
             )
 
         hints = ReportHints(
-            primary_error="profile_error",
-            alternative_errors=("u_rms_error", "v_rms_error", "profile_max_error"),
+            primary_error="profile_error_avg",
+            error_series="profile_error",
+            alternative_errors=("profile_error", "u_rms_error_avg", "v_rms_error_avg", "profile_max_error_avg"),
             series=(
                 ("deviation from Ghia et al. (RMS over the centreline points, / U)", ("u_rms_error", "v_rms_error"), ()),
                 ("kinetic energy / (rho0 U^2 L^2 / 2)", ("ke",), ()),
             ),
             outline=outline,
-            convergence=("profile_error", "u_rms_error", "v_rms_error"),
+            convergence=("profile_error_avg", "u_rms_error_avg", "v_rms_error_avg", "profile_max_error_avg", "profile_error"),
         )
         return SceneSetup(
             dim=2,
@@ -378,6 +380,13 @@ class CavityProfilesParams(ParamsModel):
         allow_inf_nan=False,
         description="ke_change: the relative change of the kinetic energy over this last fraction of the run",
     )
+    average_window: float = Field(
+        1.0,
+        gt=0.0,
+        allow_inf_nan=False,
+        description="the *_avg errors: the fitted profiles averaged over the outputs of this last stretch of "
+        "the run, in units of L/U, before they are compared with Ghia et al. (0: the last output only)",
+    )
 
 
 class CavityProfiles(Metric):
@@ -400,8 +409,13 @@ class CavityProfiles(Metric):
       et al.'s tables (``reference_data["y"][NN]``, ``reference_data["x"][NN]``), so a
       figure can draw the profiles.
 
-    ``summarise``: the last row's errors (``profile_error_end``, ``u_rms_error_end``,
-    ``v_rms_error_end``, ``profile_max_error_end``) and ``ke_change``: ``(ke_end -
+    ``summarise``: the same errors of the profiles averaged over the outputs of the run's
+    last ``average_window`` ``L/U`` (``profile_error_avg``, ``u_rms_error_avg``,
+    ``v_rms_error_avg``, ``profile_max_error_avg``; ``average_rows`` outputs): the
+    steady flow's deviation without the particle noise of one instant, which at ``nx =
+    50`` doubles the last output's (TVF: u RMS 1.53 % at ``t = 10`` against 0.51 %
+    averaged over ``9 <= t <= 10``); the last row's errors (``profile_error_end``,
+    ``u_rms_error_end``, ``v_rms_error_end``, ``profile_max_error_end``) and ``ke_change``: ``(ke_end -
     ke_before) / ke_end`` with ``ke_before`` at the start of the run's last
     ``steady_window`` (the row at or just before it): the steadiness of the flow the
     profiles were measured in (positive: still spinning up).
@@ -423,21 +437,10 @@ class CavityProfiles(Metric):
         fitted, degree = local_polynomial_fit(view.x, view.v, points, self.params.radius * setup.spacing)
         u = fitted[: len(u_at), 0]
         v = fitted[len(u_at) :, 1]
-        du = (u - setup.reference_data["u"][u_at]) / U
-        dv = (v - setup.reference_data["v"][v_at]) / U
-        u_rms, v_rms = float(np.sqrt(np.mean(du * du))), float(np.sqrt(np.mean(dv * dv)))
-        u_max, v_max = float(np.max(np.abs(du))), float(np.max(np.abs(dv)))
         ke = 0.5 * float(np.sum(view.m * np.sum(view.v * view.v, axis=1)))
-        out = {
-            "u_rms_error": u_rms,
-            "v_rms_error": v_rms,
-            "u_max_error": u_max,
-            "v_max_error": v_max,
-            "profile_error": max(u_rms, v_rms),
-            "profile_max_error": max(u_max, v_max),
-            "ke": ke / (0.5 * setup.rho0 * U * U * L * L),
-            "fit_fallbacks": float(np.count_nonzero(degree < 2)),
-        }
+        out = profile_errors(u, v, setup.reference_data, u_at, v_at, U)
+        out["ke"] = ke / (0.5 * setup.rho0 * U * U * L * L)
+        out["fit_fallbacks"] = float(np.count_nonzero(degree < 2))
         out.update({f"u_k{k:02d}": float(val) for k, val in zip(u_at, u)})
         out.update({f"v_k{k:02d}": float(val) for k, val in zip(v_at, v)})
         return out
@@ -452,7 +455,40 @@ class CavityProfiles(Metric):
         start = t[-1] - self.params.steady_window * (t[-1] - t[0])
         before = int(np.flatnonzero(t <= start + 1e-9 * (t[-1] - t[0]))[-1])
         out["ke_change"] = float((ke[-1] - ke[before]) / ke[-1]) if t[-1] > t[0] and ke[-1] > 0.0 else math.nan
+        # the profiles averaged over the last average_window L/U: the steady flow's, without
+        # the particle noise of one instant (a measure that can converge)
+        ref = setup.reference(t[-1])
+        window = self.params.average_window * float(ref["size"]) / float(ref["U"])
+        rows = [r for r in series if r["t"] >= t[-1] - window - 1e-9 * max(window, 1.0)]
+        probes = centreline_probes(setup)
+        u_at, v_at = probes["u_index"], probes["v_index"]
+        u = np.mean([[r[f"u_k{k:02d}"] for k in u_at] for r in rows], axis=0)
+        v = np.mean([[r[f"v_k{k:02d}"] for k in v_at] for r in rows], axis=0)
+        averaged = profile_errors(u, v, setup.reference_data, u_at, v_at, float(ref["U"]))
+        out.update({f"{c}_avg": averaged[c] for c in ("profile_error", "u_rms_error", "v_rms_error", "profile_max_error")})
+        out["average_rows"] = len(rows)
         return out
+
+
+def profile_errors(
+    u: np.ndarray, v: np.ndarray, reference: Mapping[str, np.ndarray], u_index: np.ndarray, v_index: np.ndarray, U: float
+) -> dict[str, float]:
+    """The deviations of the centreline values ``u`` (at Ghia et al.'s ``y[u_index]``) and
+    ``v`` (at ``x[v_index]``) from their tables, over ``U``: ``u_rms_error``,
+    ``v_rms_error``, ``u_max_error``, ``v_max_error``, ``profile_error`` (the larger RMS)
+    and ``profile_max_error`` (the larger maximum)."""
+    du = (np.asarray(u, dtype=float) - reference["u"][u_index]) / U
+    dv = (np.asarray(v, dtype=float) - reference["v"][v_index]) / U
+    u_rms, v_rms = float(np.sqrt(np.mean(du * du))), float(np.sqrt(np.mean(dv * dv)))
+    u_max, v_max = float(np.max(np.abs(du))), float(np.max(np.abs(dv)))
+    return {
+        "u_rms_error": u_rms,
+        "v_rms_error": v_rms,
+        "u_max_error": u_max,
+        "v_max_error": v_max,
+        "profile_error": max(u_rms, v_rms),
+        "profile_max_error": max(u_max, v_max),
+    }
 
 
 def centreline_probes(setup: SceneSetup) -> dict[str, np.ndarray]:
