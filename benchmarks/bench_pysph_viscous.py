@@ -20,9 +20,9 @@ Two examples, each run by both codes in this one invocation (time ratios only wi
 PySPH runs in a subprocess of its own interpreter (its own venv, not a dependency of
 sphkit: benchmarks/README_pysph.md), from ``--pysph-python`` or ``SPHKIT_PYSPH_PYTHON``,
 with ``--openmp`` and ``OMP_NUM_THREADS = --threads``. A small driver runs the example's
-own ``Application`` class (``app.run(argv)``), not its ``__main__``: the example's
-``post_process`` only draws figures and fails without matplotlib. A reader then loads the
-last output file (``pysph.solver.utils.load``) and prints the fluid's arrays as JSON.
+own ``Application`` class (``app.setup(argv)``, ``app.solve()``), not its ``__main__``: the
+example's ``post_process`` only draws figures and fails without matplotlib. A reader then
+loads the output files (``pysph.solver.utils.load``) and prints the fluid's arrays as JSON.
 
 The same measure for both codes: PySPH's fluid particles are handed to sphkit's own metric
 (``channel_profile`` or ``cavity_profiles``, with the parameters the study gives it),
@@ -31,9 +31,11 @@ evaluated on the sphkit scene built in PySPH's units (the example's ``L``, ``nu`
 row: ``u_error_linf`` and ``u_error_rms`` of ``(u - u_exact) / u_max`` against the series
 solution (:func:`sphkit_builtins.channels.poiseuille_velocity`); ``u_rms_error``,
 ``v_rms_error`` and the worst point ``profile_max_error`` against Ghia et al. at their
-centreline points (:func:`sphkit_builtins.cavity.interpolate_quadratic`'s fit). PySPH's
-own ``post_process`` of the cavity averages five outputs on a grid; here both codes are
-measured on their last output only.
+centreline points (:func:`sphkit_builtins.cavity.interpolate_quadratic`'s fit), at the
+last output and (the metric's summary, ``*_avg``) of the profiles averaged over the
+outputs of the last ``average_window`` ``L/U``: for that PySPH also writes an output at
+each time of the study's series in that window. (PySPH's own ``post_process`` of the
+cavity averages five outputs on a grid instead.)
 
 sphkit runs each case in this process through the Python API (``sphkit.load_study``,
 ``sphkit.run_case``) with ``numba.set_num_threads(--threads)``. Times: sphkit's run time
@@ -49,6 +51,7 @@ import json
 import math
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -68,15 +71,21 @@ from bench_pysph_drop import PYSPH_ENV, CpuWatch, PysphBench, _git_state, loadav
 REPO = Path(__file__).resolve().parent.parent
 
 #: Run by the PySPH interpreter: the example's Application class without its plotting
-#: post-process; writes the app's and the module's numbers (and the solver's) as JSON.
+#: post-process (``app.run`` is ``setup`` then ``solve``), with extra output times (a JSON
+#: list; the solver shortens the step before each to land on it); writes the app's and the
+#: module's numbers (and the solver's) as JSON.
 PYSPH_DRIVER = textwrap.dedent(
     """
     import importlib, json, sys
 
-    module, app_class, fname, params_file = sys.argv[1:5]
+    module, app_class, fname, params_file, output_times = sys.argv[1:6]
     mod = importlib.import_module(module)
     app = getattr(mod, app_class)(fname=fname)
-    app.run(sys.argv[5:])
+    app.setup(sys.argv[6:])
+    dt = float(app.solver.dt)  # before the steps shortened to land on output times
+    if json.loads(output_times):
+        app.solver.set_output_at_times(json.loads(output_times))
+    app.solve()
 
     def numbers(ns):
         return {k: float(v) for k, v in vars(ns).items()
@@ -85,28 +94,30 @@ PYSPH_DRIVER = textwrap.dedent(
     solver = app.solver
     with open(params_file, "w") as fh:
         json.dump({"app": numbers(app), "module": numbers(mod),
-                   "solver": {"tf": float(solver.tf), "dt": float(solver.dt),
+                   "solver": {"tf": float(solver.tf), "dt": dt,
                               "kernel": type(solver.kernel).__name__,
                               "integrator": type(solver.integrator).__name__},
                    "scheme": type(getattr(app.scheme, "scheme", app.scheme)).__name__}, fh)
     """
 )
 
-#: Run by the PySPH interpreter on a run directory: the last output file's fluid, as JSON.
+#: Run by the PySPH interpreter on a run directory: the fluid of every output file, in
+#: order, and the particle counts of the last, as JSON.
 PYSPH_READER = textwrap.dedent(
     """
     import json, os, sys
     from pysph.solver.utils import get_files, load
 
     files = get_files(sys.argv[1])
-    data = load(files[-1])
-    sd = data["solver_data"]
-    fluid = data["arrays"]["fluid"]
-    out = {"file": os.path.basename(files[-1]), "files": [os.path.basename(f) for f in files],
-           "t": float(sd["t"]), "count": int(sd["count"]), "dt": float(sd["dt"]),
-           "arrays": {name: int(pa.get_number_of_particles()) for name, pa in data["arrays"].items()}}
-    out.update({k: getattr(fluid, k).tolist() for k in ("x", "y", "u", "v", "m", "rho", "p")})
-    print("FLUID " + json.dumps(out))
+    outputs = []
+    for f in files:
+        data = load(f)
+        sd, fluid = data["solver_data"], data["arrays"]["fluid"]
+        out = {"file": os.path.basename(f), "t": float(sd["t"]), "count": int(sd["count"]), "dt": float(sd["dt"])}
+        out.update({k: getattr(fluid, k).tolist() for k in ("x", "y", "u", "v", "m", "rho", "p")})
+        outputs.append(out)
+    arrays = {name: int(pa.get_number_of_particles()) for name, pa in data["arrays"].items()}
+    print("FLUID " + json.dumps({"outputs": outputs, "arrays": arrays}))
     """
 )
 
@@ -162,14 +173,19 @@ class Example:
     #: the example's fixed resolution when there is no option
     pysph_fixed_resolution: int | None
     metric: str
-    #: (metric column, table header)
-    columns: tuple[tuple[str, str], ...]
+    #: (where, metric column, table header): ``row`` the metric's row at the last output,
+    #: ``summary`` its summary over the run (:meth:`~sphkit.components.Metric.summarise`)
+    columns: tuple[tuple[str, str, str], ...]
     #: PySPH's run (its numbers from the driver) as a sphkit scene spec
     scene_spec: Callable[[Mapping[str, Any]], dict[str, Any]]
     #: the end time in the problem's own unit, from the scene's ``reference(0)`` and t
     dimensionless: Callable[[Mapping[str, float], float], float]
     time_unit: str
     resolution_name: str
+    #: the metric's averaging window (its ``average_window`` parameter, in the example's
+    #: time unit, which is 1 in PySPH's units): PySPH then writes the outputs that the
+    #: study's series has in it (every ``series_interval``), so the summary sees the same rows
+    averaged: bool = False
 
 
 EXAMPLES = {
@@ -185,7 +201,11 @@ EXAMPLES = {
         pysph_resolution_option=None,
         pysph_fixed_resolution=60,  # dx = 1/60 at module level in the example
         metric="channel_profile",
-        columns=(("u_error_linf", "L∞ (u - u_exact)/u_max"), ("u_error_rms", "RMS (u - u_exact)/u_max"), ("v_cross_max", "max abs(v)/u_max")),
+        columns=(
+            ("row", "u_error_linf", "L∞ (u - u_exact)/u_max"),
+            ("row", "u_error_rms", "RMS (u - u_exact)/u_max"),
+            ("row", "v_cross_max", "max abs(v)/u_max"),
+        ),
         scene_spec=_poiseuille_scene,
         dimensionless=lambda ref, t: t / ref["viscous_time"],
         time_unit="t nu/L^2",
@@ -203,11 +223,20 @@ EXAMPLES = {
         pysph_resolution_option="--nx",
         pysph_fixed_resolution=None,
         metric="cavity_profiles",
-        columns=(("u_rms_error", "u RMS / U"), ("v_rms_error", "v RMS / U"), ("profile_max_error", "worst / U"), ("ke", "ke")),
+        columns=(
+            ("row", "u_rms_error", "u RMS / U, last"),
+            ("row", "v_rms_error", "v RMS / U, last"),
+            ("row", "profile_max_error", "worst / U, last"),
+            ("summary", "u_rms_error_avg", "u RMS / U, avg"),
+            ("summary", "v_rms_error_avg", "v RMS / U, avg"),
+            ("summary", "profile_max_error_avg", "worst / U, avg"),
+            ("row", "ke", "ke, last"),
+        ),
         scene_spec=_cavity_scene,
         dimensionless=lambda ref, t: t * ref["U"] / ref["size"],
         time_unit="t U/L",
         resolution_name="nx",
+        averaged=True,
     ),
 }
 
@@ -220,17 +249,31 @@ def metric_spec(study: Any, name: str) -> Any:
     return next((m for m in study.metrics if m.name == name), name)
 
 
-def measure(registry: Any, scene_spec: Mapping[str, Any], metric: Any, fluid: Mapping[str, Any]) -> tuple[dict[str, float], Any]:
-    """sphkit's metric on particles from elsewhere: the row it records at time ``fluid["t"]``,
-    and the scene's set-up it was evaluated on."""
+def measure(
+    registry: Any, scene_spec: Mapping[str, Any], metric: Any, outputs: list[Mapping[str, Any]]
+) -> tuple[dict[str, float], dict[str, float], Any]:
+    """sphkit's metric on particles from elsewhere (``outputs``: the fluid's ``x, y, u, v, m,
+    rho, p`` at times ``t``, in order): the row it records at the last output, its summary
+    over the rows of all of them, and the scene's set-up it was evaluated on."""
     from sphkit.scene import StateView
     from sphkit.study import instantiate
 
     setup = instantiate(registry, "scene", dict(scene_spec)).build()
-    x = np.column_stack((fluid["x"], fluid["y"]))
-    v = np.column_stack((fluid["u"], fluid["v"]))
-    view = StateView(fluid["t"], x, v, np.asarray(fluid["rho"]), np.asarray(fluid["m"]), np.asarray(fluid["p"]))
-    return instantiate(registry, "metric", metric).compute(view, setup, fluid["t"]), setup
+    component = instantiate(registry, "metric", metric)
+    rows = []
+    for out in outputs:
+        x = np.column_stack((out["x"], out["y"]))
+        v = np.column_stack((out["u"], out["v"]))
+        view = StateView(out["t"], x, v, np.asarray(out["rho"]), np.asarray(out["m"]), np.asarray(out["p"]))
+        rows.append({"t": out["t"], **component.compute(view, setup, out["t"])})
+    return rows[-1], component.summarise(rows, setup), setup
+
+
+def averaging_times(tf: float, window: float, interval: float) -> list[float]:
+    """The times ``tf - k interval`` (``k >= 1``) after ``tf - window`` and after 0, ascending:
+    the series rows of a run to ``tf`` in its last ``window`` before ``tf`` itself."""
+    n = round(window / interval)
+    return [round(tf - k * interval, 12) for k in range(n, 0, -1) if tf - k * interval > 1e-9 * tf]
 
 
 # -- the runs ---------------------------------------------------------------------------------
@@ -249,8 +292,13 @@ class Run:
     load: str
     t_end: float
     t_dimensionless: float
-    errors: dict[str, float]
+    #: the metric's row at the last output and its summary over the run
+    row: dict[str, float]
+    summary: dict[str, float]
     notes: list[str] = field(default_factory=list)
+
+    def value(self, where: str, column: str) -> float:
+        return float((self.row if where == "row" else self.summary).get(column, math.nan))
 
 
 class PysphViscous(PysphBench):
@@ -266,7 +314,7 @@ class PysphViscous(PysphBench):
         self.reader.write_text(PYSPH_READER)
         self.commands: list[str] = []
 
-    def run_example(self, ex: Example, resolution: int, t_scale: float, registry: Any, metric: Any) -> Run:
+    def run_example(self, ex: Example, resolution: int, t_scale: float, registry: Any, metric: Any, output_times: list[float]) -> Run:
         out = self.scratch / f"pysph_{ex.name}_{resolution}"
         shutil.rmtree(out, ignore_errors=True)
         params_file = self.scratch / f"pysph_{ex.name}_{resolution}_params.json"
@@ -278,8 +326,8 @@ class PysphViscous(PysphBench):
             raise ValueError(f"PySPH's {ex.module} has a fixed resolution of {ex.pysph_fixed_resolution}")
         if t_scale != 1.0:
             args += ["--tf", repr(t_scale * ex.pysph_tf)]
-        cmd = [self.python, str(self.driver), ex.module, ex.app_class, fname, str(params_file), *args]
-        self.commands.append(f"OMP_NUM_THREADS={self.threads} " + " ".join(cmd))
+        cmd = [self.python, str(self.driver), ex.module, ex.app_class, fname, str(params_file), json.dumps(output_times), *args]
+        self.commands.append(f"OMP_NUM_THREADS={self.threads} " + shlex.join(cmd))
         load = loadavg()
         watch = CpuWatch()
         env = dict(self.env, OMP_NUM_THREADS=str(self.threads))
@@ -304,23 +352,28 @@ class PysphViscous(PysphBench):
         line = next((ln for ln in read.stdout.splitlines() if ln.startswith("FLUID ")), None)
         if read.returncode != 0 or line is None:
             raise RuntimeError(f"reading PySPH's output in {out} failed:\n{read.stderr[-3000:]}")
-        fluid = json.loads(line[len("FLUID ") :])
-        if abs(fluid["t"] - params["solver"]["tf"]) > 1e-9 * params["solver"]["tf"]:
-            raise RuntimeError(f"PySPH's last output {fluid['file']} is at t = {fluid['t']}, not tf = {params['solver']['tf']}")
-        spec = ex.scene_spec({**params, "arrays": fluid["arrays"]})
-        errors, setup = measure(registry, spec, metric, fluid)
-        n = fluid["arrays"]["fluid"]
+        read_out = json.loads(line[len("FLUID ") :])
+        arrays, outputs = read_out["arrays"], read_out["outputs"]
+        last = outputs[-1]
+        if abs(last["t"] - params["solver"]["tf"]) > 1e-9 * params["solver"]["tf"]:
+            raise RuntimeError(f"PySPH's last output {last['file']} is at t = {last['t']}, not tf = {params['solver']['tf']}")
+        missing = [t for t in output_times if not any(abs(o["t"] - t) <= 1e-9 * max(t, 1.0) for o in outputs)]
+        if missing:
+            raise RuntimeError(f"PySPH wrote no output at t = {missing[:5]} (of {len(output_times)} asked for)")
+        spec = ex.scene_spec({**params, "arrays": arrays})
+        row, summary, setup = measure(registry, spec, metric, outputs)
+        n = arrays["fluid"]
         notes = [
-            f"arrays in the last output: {fluid['arrays']}; {len(fluid['files'])} output files ({fluid['files'][0]} ... {fluid['file']}), "
-            f"last at t = {fluid['t']:g} after {fluid['count']} iterations, fixed dt = {params['solver']['dt']:.6g}",
+            f"arrays in the last output: {arrays}; {len(outputs)} output files ({outputs[0]['file']} ... {last['file']}), "
+            f"last at t = {last['t']:g} after {last['count']} iterations, fixed dt = {params['solver']['dt']:.6g}",
             f"start-up ('Setup took') {setup_took:.1f} s",
             f"measured on sphkit's scene {spec}",
         ]
         if setup.n != n:
             notes.append(f"sphkit's scene in PySPH's units has {setup.n} fluid particles, PySPH {n}: the lattices differ")
         scheme = f"{params['scheme']} ({params['solver']['kernel']}, h = {params['module'].get('hdx', math.nan):g} dx, {params['solver']['integrator']})"
-        t_dim = ex.dimensionless(setup.reference(0.0), fluid["t"])
-        return Run("PySPH", scheme, resolution, n, fluid["count"], run_took, setup_took, others, load, fluid["t"], t_dim, errors, notes)
+        t_dim = ex.dimensionless(setup.reference(0.0), last["t"])
+        return Run("PySPH", scheme, resolution, n, last["count"], run_took, setup_took, others, load, last["t"], t_dim, row, summary, notes)
 
 
 class SphkitViscous:
@@ -346,9 +399,12 @@ class SphkitViscous:
                 doc = read_yaml(ex.study)
                 run = dict(doc["run"])
                 run["t_end"] = self.t_scale * run["t_end"]
-                for key in ("series_interval", "checkpoint_interval"):
-                    if run.get(key) is not None:
-                        run[key] = self.t_scale * run[key]
+                # ten rows at least, but not closer than the study's (PySPH writes the rows of an
+                # averaged metric, and at most one output per step of its)
+                if run.get("series_interval") is not None:
+                    run["series_interval"] = min(run["series_interval"], run["t_end"] / 10)
+                if run.get("checkpoint_interval") is not None:
+                    run["checkpoint_interval"] = self.t_scale * run["checkpoint_interval"]
                 if run.get("output_times") is not None:
                     run["output_times"] = [self.t_scale * t for t in run["output_times"]]
                 doc["run"] = run
@@ -383,7 +439,7 @@ class SphkitViscous:
         last = result.series.iloc[-1]
         if abs(float(last["t"]) - case.run.t_end) > 1e-9 * case.run.t_end:
             raise RuntimeError(f"sphkit {case.id}: the last series row is at t = {last['t']}, not t_end = {case.run.t_end}")
-        errors = {col: float(last[col]) for col, _ in ex.columns if col in last}
+        row = {k: float(v) for k, v in last.items() if isinstance(v, int | float | np.floating)}
         s = case.scheme
         walls = ", ".join(str(b) for b in s.boundaries) or "none"
         scheme = f"{variant} ({s.formulation}, {s.viscosity}, {s.kernel} h = {s.h_factor:g} dx, {s.integrator}; walls {walls})"
@@ -392,7 +448,7 @@ class SphkitViscous:
         notes = [f"case {case.id}", f"start-up (assembly, compilation, first evaluation) {st['startup_time']:.1f} s"]
         return Run(
             "sphkit", scheme, resolution, int(st["particles"]), int(st["steps"]), float(st["wall_time"]),
-            float(st["startup_time"]), others, load, float(last["t"]), t_dim, errors, notes,
+            float(st["startup_time"]), others, load, float(last["t"]), t_dim, row, result.run_summary, notes,
         )
 
 
@@ -402,7 +458,7 @@ class SphkitViscous:
 def table(ex: Example, runs: list[Run]) -> str:
     head = (
         f"| code | scheme | {ex.resolution_name} | fluid particles | steps | run [s] | per step [ms] | start-up [s] | "
-        + " | ".join(h for _, h in ex.columns)
+        + " | ".join(h for _, _, h in ex.columns)
         + " | time PySPH / sphkit: run (run + start-up) | per step PySPH / sphkit | others' CPU [cores] |"
     )
     lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|" + "---:|" * len(ex.columns) + "---|---:|---:|"]
@@ -414,12 +470,34 @@ def table(ex: Example, runs: list[Run]) -> str:
             against = "" if ref.resolution == r.resolution else f" (vs PySPH at {ref.resolution})"
             ratio = f"{ref.run_time / r.run_time:.2f} ({(ref.run_time + ref.startup) / (r.run_time + r.startup):.2f}){against}"
             per_step = f"{(ref.run_time / ref.steps) / (r.run_time / r.steps):.2f}"
-        errs = " | ".join(f"{r.errors[c]:.3e}" if c in r.errors else "-" for c, _ in ex.columns)
+        errs = " | ".join(f"{r.value(where, c):.3e}" for where, c, _ in ex.columns)
         lines.append(
             f"| {r.code} | {r.scheme} | {r.resolution} | {r.particles} | {r.steps} | {r.run_time:.1f} | "
             f"{1e3 * r.run_time / r.steps:.3g} | {r.startup:.1f} | {errs} | {ratio} | {per_step} | {r.others:.2f} |"
         )
     return "\n".join(lines)
+
+
+def _brief(ex: Example, run: Run) -> str:
+    return ", ".join(f"{c} {run.value(where, c):.4g}" for where, c, _ in ex.columns)
+
+
+def pysph_output_times(ex: Example, study: Any, metric: Any, registry: Any, t_scale: float) -> list[float]:
+    """The outputs PySPH writes besides its first and last: for an averaged metric, those of
+    the study's series in the metric's averaging window (the study's ``series_interval``;
+    without the study file, 1/100 of the end time)."""
+    if not ex.averaged:
+        return []
+    from sphkit.study import instantiate
+
+    window = float(instantiate(registry, "metric", metric).params.average_window)
+    tf = t_scale * ex.pysph_tf
+    if study is not None:
+        run = study.run
+        interval = float(run.series_interval) * tf / run.t_end  # in PySPH's time
+    else:
+        interval = tf / 100
+    return averaging_times(tf, min(window, tf), interval)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -461,19 +539,21 @@ def main(argv: list[str] | None = None) -> int:
 
     import sphkit
 
-    bench = None if args.skip_sphkit else SphkitViscous(scratch, args.threads, args.t_scale)
-    registry = bench.registry if bench is not None else sphkit.build_registry()
-    if bench is not None:
+    bench = SphkitViscous(scratch, args.threads, args.t_scale)
+    registry = bench.registry
+    # the studies give the metrics' parameters and the series' interval to PySPH's side too
+    studies = {ex.name: bench.study(ex) if ex.study.exists() else None for ex in examples}
+    if not args.skip_sphkit:
         wanted = args.variant
         for ex in examples:
-            if not ex.study.exists():
+            if studies[ex.name] is None:
                 raise SystemExit(f"{ex.study.relative_to(REPO)} does not exist (run with --skip-sphkit for PySPH's rows only)")
-            have = list(bench.study(ex).variants)
+            have = list(studies[ex.name].variants)
             variants[ex.name] = [ex.default_variant] if wanted is None else [v for v in wanted if v in have]
         if wanted is not None:
-            unknown = [v for v in wanted if not any(v in bench.study(ex).variants for ex in examples)]
+            unknown = [v for v in wanted if not any(v in studies[ex.name].variants for ex in examples)]
             if unknown:
-                listing = "; ".join(f"{ex.study.name}: {', '.join(bench.study(ex).variants)}" for ex in examples)
+                listing = "; ".join(f"{ex.study.name}: {', '.join(studies[ex.name].variants)}" for ex in examples)
                 raise SystemExit(f"no chosen study has the variant(s) {', '.join(unknown)}; {listing}")
     pysph = PysphViscous(pysph_python, scratch, args.pysph_args.split(), args.pysph_wait_policy, args.threads) if pysph_python else None
 
@@ -487,22 +567,27 @@ def main(argv: list[str] | None = None) -> int:
         tables: list[str] = []
         for ex in examples:
             runs: list[Run] = []
-            metric = metric_spec(bench.study(ex), ex.metric) if bench is not None else ex.metric
+            study = studies[ex.name]
+            metric = metric_spec(study, ex.metric) if study is not None else ex.metric
             chosen = resolutions[ex.name] or list(ex.default_resolutions)
             if pysph is not None:
+                output_times = pysph_output_times(ex, study, metric, registry, args.t_scale)
                 for res in ([ex.pysph_fixed_resolution] if ex.pysph_fixed_resolution else chosen):
                     log(f"PySPH {ex.name} at {ex.resolution_name} = {res}")
-                    runs.append(pysph.run_example(ex, res, args.t_scale, registry, metric))
-                    log(f"  {runs[-1].steps} steps, run {runs[-1].run_time:.1f} s, {runs[-1].errors}")
+                    runs.append(pysph.run_example(ex, res, args.t_scale, registry, metric, output_times))
+                    log(f"  {runs[-1].steps} steps, run {runs[-1].run_time:.1f} s, {_brief(ex, runs[-1])}")
             for variant in variants.get(ex.name, []):
                 for res in chosen:
                     log(f"sphkit {ex.name} {variant} at {ex.resolution_name} = {res}")
                     runs.append(bench.run(ex, variant, res))
-                    log(f"  {runs[-1].steps} steps, run {runs[-1].run_time:.1f} s, {runs[-1].errors}")
+                    log(f"  {runs[-1].steps} steps, run {runs[-1].run_time:.1f} s, {_brief(ex, runs[-1])}")
             lines = [f"## {ex.name}: PySPH's {ex.module} and {ex.study.relative_to(REPO)}", ""]
             lines += [table(ex, runs), ""]
-            lines.append(f"- measure: sphkit's metric {metric} at each code's last output; end times {ex.time_unit} = "
-                         + ", ".join(f"{r.code} {r.t_dimensionless:.6g}" for r in runs))
+            lines.append(f"- measure: sphkit's metric {metric}: its row at each code's last output"
+                         + (", and its summary's profiles averaged over the outputs of the last average_window (rows: "
+                            + ", ".join(f"{r.code} {r.summary.get('average_rows', math.nan):.0f}" for r in runs) + ")"
+                            if ex.averaged else "")
+                         + f"; end times {ex.time_unit} = " + ", ".join(f"{r.code} {r.t_dimensionless:.6g}" for r in runs))
             lines += [f"- {r.code} {ex.resolution_name} {r.resolution}: load before {r.load}; " + "; ".join(r.notes) for r in runs]
             tables.append("\n".join(lines))
         print("\n\n".join(tables))

@@ -48,6 +48,11 @@ variants:
     formulation: stress_divergence
     viscosity: {name: newtonian, mu: 1.0e-3}
     corrections: [kernel_renormalisation, gradient_correction]
+  # the corrected method with the standard method's artificial viscosity (eq. 9) in place of
+  # the Newtonian stress of eq. (16): the paper's second conclusion compares the two
+  corrected_artificial:
+    formulation: stress_divergence
+    corrections: [kernel_renormalisation, gradient_correction]
   # the paper's standard-corrected method (section 3.3): eq. (8) with the corrected gradient (14), no XSPH
   standard_corrected:
     corrections: [kernel_renormalisation, gradient_correction]
@@ -114,3 +119,8 @@ report:
     # the energy-consistent hybrid: does it behave like the corrected method, and beat the standard one?
     - {rule: alike, method: standard_corrected_consistent, other: corrected, measure: ab_error_map_max, time: 8.0e-3, also: [ab_error_map, ab_error_extent, ab_error_fit]}
     - {rule: beats, method: standard_corrected_consistent, other: standard, measure: ab_error_map_max, time: 8.0e-3, at_least: 7, of: 8, also: [ab_error_map, ab_error_extent, ab_error_fit]}
+    # the paper's second conclusion: whether the viscosity is artificial (eq. 9) or the viscous
+    # terms are solved (eq. 16) barely matters for the accuracy: alike within the seed spread,
+    # and within a quarter of each other
+    - {rule: alike, method: corrected_artificial, other: corrected, measure: ab_error_map_max, time: 8.0e-3, also: [ab_error_map, ab_error_extent]}
+    - {rule: alike, method: corrected_artificial, other: corrected, measure: ab_error_map_max, time: 8.0e-3, within: 0.25, also: [ab_error_map, ab_error_extent]}
