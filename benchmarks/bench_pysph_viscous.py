@@ -140,6 +140,20 @@ def _poiseuille_scene(p: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def _couette_scene(p: Mapping[str, Any]) -> dict[str, Any]:
+    mod = p["module"]  # the Couette example keeps its numbers at module level
+    return {
+        "name": "couette",
+        "width": mod["Ly"],
+        "n_across": round(mod["Ly"] / mod["dx"]),
+        "length": mod["Lx"],
+        "nu": mod["nu"],
+        "wall_speed": mod["Vmax"],
+        "rho0": mod["rho0"],
+        "wall_layers": round(p["arrays"]["channel"] / (2 * round(mod["Lx"] / mod["dx"]))),
+    }
+
+
 def _cavity_scene(p: Mapping[str, Any]) -> dict[str, Any]:
     app, mod = p["app"], p["module"]
     nx = round(mod["L"] / app["dx"])
@@ -207,6 +221,28 @@ EXAMPLES = {
             ("row", "v_cross_max", "max abs(v)/u_max"),
         ),
         scene_spec=_poiseuille_scene,
+        dimensionless=lambda ref, t: t / ref["viscous_time"],
+        time_unit="t nu/L^2",
+        resolution_name="n across",
+    ),
+    "couette": Example(
+        name="couette",
+        module="pysph.examples.couette",
+        app_class="CouetteFlow",
+        pysph_tf=100.0,
+        study=REPO / "studies" / "couette.yaml",
+        sweep_key="scene.n_across",
+        default_variant="standard_morris",
+        default_resolutions=(20,),
+        pysph_resolution_option=None,
+        pysph_fixed_resolution=20,  # dx = 0.05 at module level in the example
+        metric="channel_profile",
+        columns=(
+            ("row", "u_error_linf", "L∞ (u - u_exact)/U"),
+            ("row", "u_error_rms", "RMS (u - u_exact)/U"),
+            ("row", "v_cross_max", "max abs(v)/U"),
+        ),
+        scene_spec=_couette_scene,
         dimensionless=lambda ref, t: t / ref["viscous_time"],
         time_unit="t nu/L^2",
         resolution_name="n across",
@@ -533,7 +569,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"give the PySPH interpreter with --pysph-python or ${PYSPH_ENV} (or --skip-pysph)")
     examples = [EXAMPLES[name] for name in args.case]
     variants: dict[str, list[str]] = {}
-    resolutions = {"poiseuille": args.n_across, "cavity": args.nx}
+    resolutions = {"poiseuille": args.n_across, "couette": args.n_across, "cavity": args.nx}
     scratch = args.scratch or Path(tempfile.mkdtemp(prefix="bench_pysph_viscous_"))
     scratch.mkdir(parents=True, exist_ok=True)
 

@@ -99,8 +99,9 @@ def test_the_fluid_fills_the_cavity_and_the_walls_close_it(registry):
     np.testing.assert_array_equal(setup.rho, 2.0)
     assert not np.any(setup.v)
     lower, upper = setup.bounds
-    np.testing.assert_array_equal(lower, [0.0, 0.0])
-    np.testing.assert_array_equal(upper, [L, L])
+    # a particle has passed a wall beyond the wall's first row of particles, half a spacing out
+    np.testing.assert_allclose(lower, [-0.5 * dx, -0.5 * dx])
+    np.testing.assert_allclose(upper, [L + 0.5 * dx, L + 0.5 * dx])
 
     walls = setup.walls
     side = nx + 2 * layers
@@ -119,7 +120,7 @@ def test_the_fluid_fills_the_cavity_and_the_walls_close_it(registry):
     np.testing.assert_array_equal(v[lid], np.tile([U, 0.0], (int(lid.sum()), 1)))
     np.testing.assert_array_equal(v[~lid], 0.0)
     assert setup.default_metrics == ("cavity_profiles", "particle_noise")
-    assert setup.hints.primary_error == "profile_error"
+    assert setup.hints.primary_error == "profile_error_avg" and setup.hints.error_series == "profile_error"
 
 
 # -- the local quadratic fit ------------------------------------------------------------------
@@ -259,7 +260,17 @@ def test_the_summary_gives_the_end_and_the_steadiness(registry):
          "v_rms_error": 0.25, "profile_max_error": 2.0 / (1.0 + s)}
         for s in t
     ]
+    # the profiles: Ghia's values with a noise of +-0.02 U that alternates from output to output
+    ref = setup.reference_data
+    for k, row in enumerate(series):
+        noise = 0.02 if k % 2 else -0.02
+        row.update({f"u_k{i:02d}": float(ref["u"][i]) + noise for i in range(1, 16)})
+        row.update({f"v_k{i:02d}": float(ref["v"][i]) - noise for i in range(1, 16)})
     out = metric.summarise(series, setup)
+    # averaged over the last L/U (t = 9 ... 10: 11 outputs), the noise nearly cancels: 0.02 / 11
+    assert out["average_rows"] == 11
+    assert out["u_rms_error_avg"] == pytest.approx(0.02 / 11.0) and out["v_rms_error_avg"] == pytest.approx(0.02 / 11.0)
+    assert out["profile_max_error_avg"] == pytest.approx(0.02 / 11.0)
     assert out["profile_error_end"] == pytest.approx(1.0 / 11.0) and out["v_rms_error_end"] == 0.25
     assert out["u_rms_error_end"] == pytest.approx(0.5 / 11.0) and out["profile_max_error_end"] == pytest.approx(2.0 / 11.0)
     # over the last 10 % of the run: from t = 9 to t = 10

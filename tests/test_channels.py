@@ -134,7 +134,8 @@ def test_the_poiseuille_scene_is_a_periodic_lattice_between_wall_rows():
     np.testing.assert_allclose(rows, [-2.5, -1.5, -0.5, 10.5, 11.5, 12.5])
     np.testing.assert_allclose(np.unique(np.round(walls.x[:, 0], 12)), np.unique(np.round(x, 12)))
     lower, upper = setup.bounds
-    assert lower[1] == 0.0 and upper[1] == pytest.approx(L) and lower[0] < -1e3 * L and upper[0] > 1e3 * L
+    assert lower[1] == pytest.approx(-0.5 * dx) and upper[1] == pytest.approx(L + 0.5 * dx)
+    assert lower[0] < -1e3 * L and upper[0] > 1e3 * L
     assert "{name: gravity, g: [0.0001, 0.0]}" in setup.summary
     ref = setup.reference(0.0)
     assert ref["u_ref"] == pytest.approx(U_MAX) and ref["force"] == F and ref["wall_speed"] == 0.0

@@ -346,7 +346,10 @@ class LidDrivenCavity(Scene):
             m=np.full(len(x), rho0 * dx * dx),
             spacing=dx,
             rho0=rho0,
-            bounds=(np.zeros(2), np.full(2, L)),
+            # through a wall: beyond its first row of particles, half a spacing past the face
+            # (between the face and that row a fluid particle is compressed, not through: the
+            # face itself stopped runs whose particles came within a spacing of a wall row)
+            bounds=(np.full(2, -0.5 * dx), np.full(2, L + 0.5 * dx)),
             reference=reference,
             default_metrics=("cavity_profiles", "particle_noise"),
             hints=hints,

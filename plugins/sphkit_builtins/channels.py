@@ -339,7 +339,9 @@ class _ChannelFlow(Scene):
             spacing=dx,
             rho0=rho0,
             periods=(lattice.length, 0.0, 0.0),
-            bounds=(np.array([-1.0e6 * L, 0.0]), np.array([1.0e6 * L, L])),
+            # through a wall: beyond its first row of particles, half a spacing past the face
+            # (between the face and that row a fluid particle is compressed, not through)
+            bounds=(np.array([-1.0e6 * L, -0.5 * dx]), np.array([1.0e6 * L, L + 0.5 * dx])),
             reference=reference,
             default_metrics=("channel_profile", "particle_noise"),
             hints=hints,
@@ -399,7 +401,8 @@ class Poiseuille(_ChannelFlow):
       body force's potential ``-F x`` jumps by ``F length`` per unit mass when
       a particle crosses the periodic face.
 
-    Any fluid particle found outside ``0 < y < L`` has passed a wall and stops
+    Any fluid particle found beyond the first row of wall particles (``y < -dx/2``
+    or ``y > L + dx/2``) has passed a wall and stops
     the run as ``unstable``.
 
     The defaults are Morris, Fox & Zhu's: ``L = 1e-3 m``, ``nu = 1e-6 m^2/s``,
@@ -460,7 +463,8 @@ class Couette(_ChannelFlow):
     - run without the energy check (``run.watchdog.energy_growth: null``): the
       moving wall does work on the fluid.
 
-    Any fluid particle found outside ``0 < y < L`` has passed a wall and stops
+    Any fluid particle found beyond the first row of wall particles (``y < -dx/2``
+    or ``y > L + dx/2``) has passed a wall and stops
     the run as ``unstable``. The defaults are Morris, Fox & Zhu's:
     ``L = 1e-3 m``, ``nu = 1e-6 m^2/s``, ``rho0 = 1000``, ``U = 1.25e-5 m/s``,
     ``Re = U L / nu = 0.0125``.
