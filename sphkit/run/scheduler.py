@@ -396,8 +396,10 @@ def graceful_interrupts(stop: Interrupts, notify: Callable[[str], None]) -> Iter
     ones finish) and the second sets ``stop.abort`` and raises :class:`KeyboardInterrupt`
     (abort). A KeyboardInterrupt that lands where Python cannot raise it (inside a
     C callback, e.g. of numba's compiler) is not printed: the scheduler sees
-    ``stop.abort`` at its next look and aborts then. Only in the main thread; elsewhere
-    a no-op."""
+    ``stop.abort`` at its next look and aborts then; after an abort no exception of a
+    finaliser is printed (objects the interrupt left half-built fail in their own
+    way: once in a full suite on a loaded machine, an llvmlite object's ``__del__``).
+    Only in the main thread; elsewhere a no-op."""
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
@@ -414,7 +416,9 @@ def graceful_interrupts(stop: Interrupts, notify: Callable[[str], None]) -> Iter
             raise KeyboardInterrupt
 
     def unraisable(info: sys.UnraisableHookArgs) -> None:
-        if info.exc_type is not KeyboardInterrupt:
+        # once aborting, an object torn down half-built by the interrupt (numba's and
+        # llvmlite's, in their finalisers) may fail in its own way too: not printed either
+        if info.exc_type is not KeyboardInterrupt and not stop.abort.is_set():
             previous_hook(info)
 
     previous = signal.signal(signal.SIGINT, handler)
@@ -423,4 +427,5 @@ def graceful_interrupts(stop: Interrupts, notify: Callable[[str], None]) -> Iter
         yield stop
     finally:
         signal.signal(signal.SIGINT, previous)
-        sys.unraisablehook = previous_hook
+        if not stop.abort.is_set():  # aborting: finalisers still run until the process exits
+            sys.unraisablehook = previous_hook

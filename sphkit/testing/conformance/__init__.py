@@ -71,7 +71,11 @@ below are well formed.
   metrics (else the elliptical drop), ``compute`` returns finite numbers by
   name, the same twice, and ``summarise`` a dict of numbers.
 - ``boundary`` (:mod:`.boundary`): force walls push away, within their range,
-  with ``accel = -grad phi`` of their potential.
+  with ``accel = -grad phi`` of their potential; particle walls (2D, a fluid strip
+  on a flat wall, one rate evaluation) compress fluid that moves towards them
+  (``drho/dt > 0`` next to the wall), hold still water up (the first row does not
+  fall faster than ``g/2``), and brake a plug flow along them when ``slip()`` is
+  ``"no_slip"`` or leave it undragged when it is ``"free_slip"``.
 - ``body_force``, ``executor``: structure only.
 
 Declarations the kit reads (class attributes with defaults on the base classes)

@@ -1,5 +1,6 @@
 """Conformance checks of wall treatments: a force wall pushes away, within its range, as
-the gradient of its potential."""
+the gradient of its potential; a particle wall compresses fluid that approaches it, holds
+still water up, and brakes (no-slip) or lets slide (free-slip) fluid that flows along it."""
 
 from __future__ import annotations
 
@@ -8,12 +9,15 @@ import numpy as np
 from sphkit.assembly import SchemeParts, assemble
 from sphkit.components import Boundary, ForceBoundary, ParticleBoundary
 from sphkit.kernel_eval import as_compiled
+from sphkit.scene import SceneSetup, Walls
+from sphkit.simulation import Simulation
 from sphkit.testing.conformance._framework import (
     BENCH_EOS,
     BENCH_KERNEL,
     Context,
     require,
 )
+from sphkit.timestep import TimestepControl
 
 
 def boundary_behaviour(ctx: Context, boundary: Boundary, example: int | None) -> None:
@@ -86,10 +90,6 @@ _G = 1.0
 def _walls(ctx: Context, boundary: ParticleBoundary, what: str) -> str | None:
     """One rate evaluation of a fluid strip on a flat wall, with the bench kernel, a
     linear EOS (c0 = 10), the symmetric formulation and Morris viscosity (nu = 0.01)."""
-    from sphkit.scene import SceneSetup, Walls  # the scene layer; kept out of the kit's import
-    from sphkit.simulation import Simulation
-    from sphkit.timestep import TimestepControl
-
     X, Y = np.meshgrid((np.arange(_COLUMNS) + 0.5) * _DX, (np.arange(_ROWS) + 0.5) * _DX, indexing="ij")
     x = np.column_stack((X.ravel(), Y.ravel()))
     Xw, Yw = np.meshgrid((np.arange(_COLUMNS) + 0.5) * _DX, -(np.arange(_LAYERS) + 0.5) * _DX, indexing="ij")
