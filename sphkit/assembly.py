@@ -403,7 +403,7 @@ def _assemble(
         fix = boundary.post_step(base)
         if fix is not None:
             post_steps.append(
-                core.post_step(f"{boundary.name}: wall-particle correction", 1, as_compiled(fix), *show(declared[id(boundary)]))
+                core.post_step(f"{boundary.name}: wall-particle correction", 1, as_compiled(fix), *show(boundary.post_step_fields(dim)))
             )
     else:
         skipped.append(("walls", "the scene has no walls" if not walls else "no boundary treatment"))

@@ -624,6 +624,10 @@ class Boundary(Component):
         """An optional ``fix(P) -> None`` run after every step (e.g. a density floor)."""
         return None
 
+    def post_step_fields(self, dim: int) -> Fields:
+        """The fields :meth:`post_step`'s function reads and writes (default: :meth:`fields`)."""
+        return self.fields(dim)
+
 
 class ParticleBoundary(Boundary):
     """Wall particles that join the fluid particles in every SPH sum (so kernel sums

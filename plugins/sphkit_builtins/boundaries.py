@@ -162,6 +162,9 @@ class GeneralisedWall(ParticleBoundary):
         )
         return Fields(reads=(*reads, "wall_offset"), writes=("p", "c", "rho", "v", "x", WALL_GRADIENT), adds=(spec,))
 
+    def post_step_fields(self, dim: int) -> Fields:
+        return Fields(reads=("kind", "xwall"), writes=("x",))
+
     def post_step(self, ctx):  # type: ignore[no-untyped-def]
         """The wall particles back at their places. An integrator moves a particle with
         its velocity less the position rate's deficit, taken at the step's evaluation;
