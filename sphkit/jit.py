@@ -20,13 +20,14 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import os
+import sys
 import types
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
 from typing import Any, TypeVar
 
 import numba
-from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.caching import FunctionCache, IndexDataCacheFile, _cache_log
 from numba.core.registry import CPUDispatcher
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -139,8 +140,16 @@ class LockedCacheFile(IndexDataCacheFile):
             super().save(key, {"sphkit_key": key, "data": data})
 
     def load(self, key: Any) -> Any:
-        with self._locked(fcntl.LOCK_SH):
-            found = super().load(key)
+        """The data saved under ``key``, or ``None`` (a miss, compiled afresh and saved
+        again) when there is none or it cannot be read back: a truncated or foreign file,
+        or one whose unpickling imports a module this process cannot import (numba rebuilds
+        a function's globals by importing its module by name)."""
+        try:
+            with self._locked(fcntl.LOCK_SH):
+                found = super().load(key)
+        except Exception as exc:  # noqa: BLE001 - an unreadable entry is a miss, never an error
+            _cache_log("[cache] unreadable entry in %r is a miss: %s: %s", self._index_path, type(exc).__name__, exc)
+            return None
         if not isinstance(found, dict) or found.get("sphkit_key") != key:
             return None
         return found["data"]
@@ -174,6 +183,15 @@ class StableCache(FunctionCache):
             source_stamp=self._impl.locator.get_source_stamp(),
         )
 
+    def load_overload(self, sig: Any, target_context: Any) -> Any:
+        """The cached compilation for ``sig``, or ``None`` (numba then compiles and saves
+        it again) when the entry cannot be loaded or rebuilt, whatever the reason."""
+        try:
+            return super().load_overload(sig, target_context)
+        except Exception as exc:  # noqa: BLE001 - an unloadable entry is a miss, never an error
+            _cache_log("[cache] cannot load %r from the cache, compiling: %s: %s", self._name, type(exc).__name__, exc)
+            return None
+
     def _index_key(self, sig: Any, codegen: Any) -> tuple[Any, ...]:
         func = self._py_func
         cells = tuple(c.cell_contents for c in func.__closure__) if func.__closure__ else ()
@@ -191,6 +209,8 @@ def _attach_cache(dispatcher: CPUDispatcher) -> CPUDispatcher:
             fingerprint(tuple(c.cell_contents for c in dispatcher.py_func.__closure__))
     except _Unfingerprintable:
         return dispatcher  # compiles every process, still correct
+    if not all(_importable_by_name(f) for f in _jitted_functions(dispatcher.py_func)):
+        return dispatcher  # its cache entry could not be loaded in another process
     salt = repr(sorted((k, _canonical(v)) for k, v in dispatcher.targetoptions.items()))
     try:
         dispatcher._cache = StableCache(dispatcher.py_func, salt)
@@ -198,6 +218,105 @@ def _attach_cache(dispatcher: CPUDispatcher) -> CPUDispatcher:
         # numba cannot place a cache for functions defined in exec'd code or the REPL
         pass
     return dispatcher
+
+
+def _jitted_functions(func: types.FunctionType) -> list[types.FunctionType]:
+    """``func`` and the Python functions of every jitted function it captures or calls
+    through a global, recursively: the modules whose globals its machine code refers to."""
+    found: dict[int, types.FunctionType] = {}
+
+    def visit(obj: Any) -> None:
+        if isinstance(obj, CPUDispatcher):
+            obj = obj.py_func
+        if isinstance(obj, tuple):
+            for item in obj:
+                visit(item)
+            return
+        if not isinstance(obj, types.FunctionType) or id(obj) in found:
+            return
+        found[id(obj)] = obj
+        for cell in obj.__closure__ or ():
+            try:
+                visit(cell.cell_contents)
+            except ValueError:  # an empty cell
+                pass
+        for name in _global_names(obj.__code__):
+            value = obj.__globals__.get(name)
+            if isinstance(value, CPUDispatcher):
+                visit(value)
+
+    visit(func)
+    return list(found.values())
+
+
+_IMPORTABLE: dict[tuple[str, str], bool] = {}
+
+
+def _importable_by_name(func: types.FunctionType) -> bool:
+    """Whether a process importing ``func``'s module by its name gets the file ``func``
+    comes from.
+
+    numba's cache entry of a function rebuilds the function's globals by importing its
+    module by name (``importlib.import_module(func.__module__)``). A module loaded from a
+    file by path (``importlib.util.spec_from_file_location("b_sign", path)``, a plugin file)
+    and not registered in ``sys.modules`` has a name no import finds: its entries would
+    fail to load, and numba, which falls back to a dummy module named ``<dynamic>`` while
+    compiling such a function, would write entries that fail to load in every process.
+    Such functions compile in every process instead. One registered in ``sys.modules``
+    under its name stays cacheable (a process loading it the same way reads the entries
+    back; in any other, a closure's entry that needs it is a miss: :class:`StableCache`),
+    and so do a script's functions (``__main__``: the script's next run is ``__main__``
+    again)."""
+    name = func.__module__ or ""
+    if name == "__main__":
+        return True
+    module = sys.modules.get(name)
+    if module is not None and getattr(module, "__dict__", None) is func.__globals__:
+        if getattr(getattr(module, "__spec__", None), "name", name) != name:
+            return False
+        filename = getattr(module, "__file__", None)
+        try:
+            return filename is not None and os.path.samefile(filename, func.__code__.co_filename)
+        except OSError:
+            return False
+    key = (name, func.__code__.co_filename)
+    known = _IMPORTABLE.get(key)
+    if known is None:
+        known = _IMPORTABLE[key] = _finds_file(*key)
+    return known
+
+
+def _finds_file(name: str, filename: str) -> bool:
+    """Whether the import system's finders find the module ``name`` at ``filename``."""
+    if not name or name.startswith("<"):
+        return False
+    parent, _, _ = name.rpartition(".")
+    if parent:
+        package = sys.modules.get(parent)
+        path = getattr(package, "__path__", None)
+        if path is None:
+            return False
+    else:
+        path = None
+    # the finders an import consults, without the shortcut through sys.modules (a module
+    # loaded by path may be registered there under a name no import would find)
+    for finder in sys.meta_path:
+        find_spec = getattr(finder, "find_spec", None)
+        if find_spec is None:
+            continue
+        try:
+            spec = find_spec(name, path)
+        except Exception:  # noqa: BLE001 - a finder that fails finds nothing
+            continue
+        if spec is not None:
+            origin = spec.origin
+            if not origin or not spec.has_location:
+                return False
+            try:
+                return os.path.samefile(origin, filename)
+            except OSError:
+                return False
+    return False
 
 
 def _canonical(value: Any) -> str:
