@@ -12,6 +12,8 @@ from __future__ import annotations
 import difflib
 import importlib
 import os
+import types
+import typing
 import warnings
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -296,15 +298,41 @@ def params_schema(component: type[Component]) -> list[dict[str, Any]]:
     rows = []
     model: type[ParamsModel] = component.Params
     for fname, info in model.model_fields.items():
-        ann = info.annotation
-        type_name = getattr(ann, "__name__", None) or str(ann).replace("typing.", "")
         rows.append(
             {
                 "name": fname,
-                "type": type_name,
+                "type": type_text(info.annotation),
                 "required": info.is_required(),
                 "default": None if info.is_required() else info.get_default(call_default_factory=True),
                 "description": info.description or "",
             }
         )
     return rows
+
+
+def type_text(annotation: Any) -> str:
+    """A parameter's type as one writes it: ``float | None``, ``tuple[float, ...]``, the
+    values of a ``Literal`` (``'volume' | 'mass'``), classes by their name without their
+    module (``RandomLayout | LatticeLayout``)."""
+    origin = typing.get_origin(annotation)
+    args = typing.get_args(annotation)
+    if origin is typing.Annotated:
+        return type_text(args[0])
+    if origin is typing.Literal:
+        return " | ".join(repr(a) for a in args)
+    if origin is typing.Union or origin is types.UnionType:
+        return " | ".join(type_text(a) for a in args)
+    if annotation is None or annotation is type(None):
+        return "None"
+    if annotation is Ellipsis:
+        return "..."
+    if annotation is typing.Any:
+        return "Any"
+    if origin is not None:
+        name = getattr(origin, "__name__", None) or str(origin).replace("typing.", "")
+        return f"{name}[{', '.join(type_text(a) for a in args)}]" if args else name
+    if isinstance(annotation, type):
+        return annotation.__qualname__
+    if isinstance(annotation, typing.ForwardRef):
+        return annotation.__forward_arg__
+    return str(annotation).replace("typing.", "")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -84,6 +85,57 @@ def test_plugins_show_parameter_table(capsys):
     assert rows["name"] == ["name", "type", "default", "description"]
     assert rows["B"][:3] == ["B", "float", "required"]
     assert rows["gamma"][:3] == ["gamma", "float", "7.0"]
+
+
+TYPED_PLUGIN = """
+from typing import ClassVar, Literal
+
+from pydantic import Field
+
+import sphkit
+from sphkit import Component, ParamsModel
+
+
+class RandomPlacement(ParamsModel):
+    kind: Literal["random"] = "random"
+
+
+class LatticePlacement(ParamsModel):
+    kind: Literal["lattice"] = "lattice"
+
+
+class Typed(Component):
+    category: ClassVar[str] = "metric"
+    name: ClassVar[str] = "typed_metric"
+    description: ClassVar[str] = "a metric with parameters of every kind of type"
+    reference: ClassVar[str] = "a test fixture"
+
+    class Params(ParamsModel):
+        weights: Literal["volume", "mass"] = Field("volume", description="the weights")
+        placement: RandomPlacement | LatticePlacement = Field(default_factory=RandomPlacement, discriminator="kind")
+        cap: float | None = None
+        g: tuple[float, ...] = (0.0, -9.81)
+
+
+@sphkit.hookimpl
+def sphkit_register(registry):
+    registry.add(Typed)
+"""
+
+
+def test_plugins_show_spells_out_the_types(capsys, tmp_path, monkeypatch):
+    """A Literal shows its values, a union of classes their names (not their modules)."""
+    (tmp_path / "typed_params_plugin.py").write_text(TYPED_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    code, out, _ = run(capsys, "-p", "typed_params_plugin", "plugins", "show", "typed_metric")
+    assert code == ExitCode.OK
+    types = {cells[0]: cells[1] for cells in (re.split(r"\s{2,}", line.strip()) for line in out.splitlines()[6:])}
+    assert types == {
+        "weights": "'volume' | 'mass'",
+        "placement": "RandomPlacement | LatticePlacement",
+        "cap": "float | None",
+        "g": "tuple[float, ...]",
+    }
 
 
 def test_plugins_show_unknown_name(capsys):
