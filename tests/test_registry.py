@@ -54,7 +54,13 @@ def test_duplicate_name_names_both_providers():
     assert "sphkit:kernels" in text and "_TwinPlugin" in text and "cubic_spline" in text
 
 
-def test_unknown_name_suggests_the_closest(registry):
+def test_unknown_name_suggests_the_closest():
+    # the built-in kernels only: an installed plugin's kernel (sphkit-extras' wendland_c6)
+    # would be as close to the misspelt name as the built-ins' and could be the suggestion
+    import sphkit_builtins.kernels
+
+    registry = build_registry(use_entry_points=False, plugins=[sphkit_builtins.kernels])
+    assert {"cubic_spline", "wendland_c2", "wendland_c4"} <= set(registry.names("kernel"))
     with pytest.raises(UnknownComponentError) as err:
         registry.get("kernel", "wendland_c3")
     assert err.value.suggestion in ("wendland_c2", "wendland_c4")
