@@ -48,11 +48,21 @@ PUBLIC_MODULES: tuple[str, ...] = (
 _API = ("CaseResults", "Snapshot", "StudyResults", "load_study", "open_results", "run_case", "run_study")
 
 
+#: The component instances of one variant (:class:`sphkit.assembly.SchemeParts`), for plugin
+#: tests that assemble a scheme (``RateProbe(SchemeParts(...), ...)``); imported on first use
+#: too (the assembly pulls in the compiled stages).
+_ENGINE = ("SchemeParts",)
+
+
 def __getattr__(name: str) -> object:
     if name in _API:
         from sphkit import api
 
         return getattr(api, name)
+    if name in _ENGINE:
+        from sphkit import assembly
+
+        return getattr(assembly, name)
     raise AttributeError(f"module 'sphkit' has no attribute {name!r}")
 
 __all__ = [
@@ -71,6 +81,7 @@ __all__ = [
     "Problem",
     "Registry",
     "RegistryError",
+    "SchemeParts",
     "Snapshot",
     "SphkitError",
     "StudyResults",

@@ -35,6 +35,28 @@ def test_the_example_plugins_use_the_public_api_only():
     assert not any(private.values()), private
 
 
+def test_the_plugin_guide_imports_the_public_api_only(tmp_path):
+    """What the guide shows a plugin author to import is what the author may import."""
+    import doc_runner
+
+    private = []
+    for block in doc_runner.blocks(ROOT / "docs" / "plugin-guide.md"):
+        if block.lang == "python" and not (block.not_run or "").startswith(("signature", "synopsis")):
+            source = tmp_path / "block.py"
+            source.write_text(block.code)
+            private += [f"{block.where}: {m}" for m in sorted(sphkit_imports(source)) if not public(m)]
+    assert private == []
+
+
+def test_the_public_names_of_the_package_import():
+    for name in sphkit.__all__:
+        assert getattr(sphkit, name) is not None, name
+    from sphkit import SchemeParts
+    from sphkit.assembly import SchemeParts as internal
+
+    assert SchemeParts is internal
+
+
 def test_the_check_sees_a_private_import(tmp_path):
     f = tmp_path / "x.py"
     f.write_text("from sphkit.assembly import assemble\nfrom sphkit.components import Formulation\n")
