@@ -7,11 +7,16 @@
   :mod:`sphkit.study.model`;
 - ``cli.md``: every ``sphkit`` command with its options, from the command table.
 
-As an mkdocs hook (``hooks: [docs/gen.py]`` in ``mkdocs.yml``) the pages are
-added to the build in memory; nothing is written into ``docs/``. Run it as a
-script to write them somewhere to read::
+The pages are kept in ``docs/`` too, so that their links work for a reader of the
+repository (on GitHub, without a build): after changing a component, a study model
+or a command, write them again with::
 
-    python docs/gen.py --output /tmp/sphkit-docs
+    python docs/gen.py
+
+``tests/test_docs.py`` fails while a copy in ``docs/`` differs from what this
+script generates (``python docs/gen.py --check`` says which). As an mkdocs hook
+(``hooks: [docs/gen.py]`` in ``mkdocs.yml``) the pages are generated afresh for the
+build, in place of the copies. ``--output DIR`` writes them elsewhere.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
 EXTRAS = ROOT / "plugins" / "sphkit-extras"
 
 #: Distributions whose components the catalogue shows (others installed locally are left out,
@@ -325,7 +331,8 @@ PAGES: dict[str, Callable[[], str]] = {
 
 
 def on_files(files: Any, config: Any) -> Any:
-    """mkdocs hook: add the generated pages to the build (in memory)."""
+    """mkdocs hook: the generated pages, generated afresh (in memory), in place of the
+    copies in ``docs/``."""
     from mkdocs.structure.files import File
 
     for name, make in PAGES.items():
@@ -336,11 +343,30 @@ def on_files(files: Any, config: Any) -> Any:
     return files
 
 
+def stale_pages(folder: Path = DOCS) -> list[str]:
+    """The generated pages whose copy in ``folder`` is missing or differs from what
+    :data:`PAGES` generates now."""
+    stale = []
+    for name, make in PAGES.items():
+        path = folder / name
+        if not path.is_file() or path.read_text() != make():
+            stale.append(name)
+    return stale
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="write the generated documentation pages")
-    parser.add_argument("--output", "-o", default=os.fspath(ROOT / "site-generated"), help="directory to write into")
+    parser = argparse.ArgumentParser(description="write the generated documentation pages (into docs/ by default)")
+    parser.add_argument("--output", "-o", default=os.fspath(DOCS), help="directory to write into (default: docs/)")
+    parser.add_argument(
+        "--check", action="store_true", help="write nothing; exit 1 if a page in the directory is missing or out of date"
+    )
     args = parser.parse_args(argv)
     out = Path(args.output)
+    if args.check:
+        stale = stale_pages(out)
+        for name in stale:
+            print(f"{out / name} is out of date: run `python docs/gen.py`", file=sys.stderr)
+        return 1 if stale else 0
     out.mkdir(parents=True, exist_ok=True)
     for name, make in PAGES.items():
         (out / name).write_text(make())

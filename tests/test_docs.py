@@ -206,8 +206,22 @@ def test_mkdocs_build_strict(tmp_path):
     for page in ("index.html", "catalogue/index.html", "study-reference/index.html", "plugin-guide/index.html", "cli/index.html"):
         assert (site / page).is_file(), page
     assert "wendland_c6" in (site / "catalogue" / "index.html").read_text()
-    gen = _gen()
-    assert not [name for name in gen.PAGES if (DOCS / name).exists()], "generated pages must not be written into docs/"
+
+
+def test_the_generated_pages_in_docs_are_up_to_date(gen):
+    """The copies in docs/ (for readers of the repository, whose links point at them) are
+    what docs/gen.py generates now."""
+    assert gen.stale_pages() == [], "generated pages in docs/ are out of date: run `python docs/gen.py`"
+
+
+def test_a_stale_generated_page_is_seen(gen, tmp_path):
+    for name, make in gen.PAGES.items():
+        (tmp_path / name).write_text(make())
+    assert gen.stale_pages(tmp_path) == []
+    (tmp_path / "cli.md").write_text(gen.cli_page().replace("## `sphkit study run`", "## `sphkit study go`"))
+    (tmp_path / "catalogue.md").unlink()
+    assert gen.stale_pages(tmp_path) == ["catalogue.md", "cli.md"]
+    assert gen.main(["--check", "--output", str(tmp_path)]) == 1
 
 
 def test_every_category_has_a_section_in_the_catalogue(gen):
