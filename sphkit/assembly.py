@@ -13,8 +13,9 @@ formulation's loop), no body-force stage when there is no body force.
 Rate evaluation order::
 
     eos → wall state (a boundary that sets it) → kernel-correction pre-passes → velocity filter → velocity gradient
-        → viscous stress → formulation (momentum, continuity, advection)
-        → body forces → wall forces → fixed wall particles
+        → viscous stress → summation density (a formulation that asks for it)
+        → formulation (its pair physics with the scheme's pair terms, in a loop built by
+          :mod:`sphkit.formloop`) → body forces → wall forces → fixed wall particles
 
 The reads and writes of every stage are the declarations of its components
 (:meth:`sphkit.components.Component.fields`), so ``sphkit study explain`` shows
@@ -39,6 +40,7 @@ from sphkit.components import (
     Correction,
     DensityTerm,
     EquationOfState,
+    Equations,
     Fields,
     FieldSpec,
     ForceBoundary,
@@ -60,6 +62,7 @@ from sphkit.geometry import make_separation
 from sphkit.kernel_eval import CompiledKernel, as_compiled
 from sphkit.stages import Buffers, PostStep, Stage
 from sphkit.state import Layout
+from sphkit.formloop import SchemeTerms, gradient_of
 from sphkit.terms import (
     both_ends_scalar,
     both_ends_stress,
@@ -68,8 +71,6 @@ from sphkit.terms import (
     fluid_pairs_only_both,
     make_is_wall,
     make_stress_term,
-    no_stress_pair,
-    no_stress_term,
     sum_scalar_pairs,
     sum_scalar_terms,
     sum_vector_pairs,
@@ -152,9 +153,12 @@ def assemble(
     periods: tuple[float, float, float] = (0.0, 0.0, 0.0),
     walls: bool = False,
     approach: bool = False,
+    loop: str = "pairs",
 ) -> Pipeline:
     """Build the minimal compiled pipeline of a variant (``approach``: the formulation's
-    loop also measures PySPH's time-step signal, see ``FormulationContext.approach``).
+    loop also measures PySPH's time-step signal, see ``FormulationContext.approach``;
+    ``loop``: the formulation's loop visits each pair once, ``"pairs"``, or is a
+    gather loop, ``"gather"``, the reference the conformance kit checks against).
 
     Pipelines are cached per process by the components' types and parameters,
     the dimension, ``rho0`` and the box: the compiled loops are stateless, so
@@ -170,10 +174,11 @@ def assemble(
         tuple(float(p) for p in periods),
         walls,
         approach,
+        loop,
     )
     cached = _CACHE.get(key)
     if cached is None:
-        cached = _CACHE[key] = _assemble(parts, dim, rho0, periods, walls, approach)
+        cached = _CACHE[key] = _assemble(parts, dim, rho0, periods, walls, approach, loop)
     return cached
 
 
@@ -247,6 +252,7 @@ def _assemble(
     periods: tuple[float, float, float],
     walls: bool,
     approach: bool = False,
+    loop: str = "pairs",
 ) -> Pipeline:
     kinds = _sort(parts, walls)
     visc = parts.viscosity
@@ -298,19 +304,19 @@ def _assemble(
         is_wall=make_is_wall(layout.offset("kind") if wall_particles else None),
     )
     fused = [] if filter_pass else kinds.filters
-    stress = make_stress_term(dim, layout.offset("tau")) if isinstance(visc, StressViscosity) else None
+    gravity = gravity_of(parts.body_forces, dim)
+    equations = _equations(parts.formulation, dim, layout)
     ctx = FormulationContext(
         **{f: getattr(base, f) for f in base.__dataclass_fields__},
-        momentum_term=sum_vector_terms([visc.compile_pair(base)] if isinstance(visc, PairViscosity) else []),
-        stress_term=stress if stress is not None else no_stress_term,
-        continuity_term=sum_scalar_terms([t.compile(base) for t in kinds.density]),
-        advection_term=_advection(fused, base, wall_particles),
-        momentum_pair=sum_vector_pairs([_both(visc, base)] if isinstance(visc, PairViscosity) else []),
-        stress_pair=both_ends_stress(stress) if stress is not None else no_stress_pair,
-        continuity_pair=sum_scalar_pairs([_both(t, base) for t in kinds.density]),
-        advection_pair=_advection_pair(fused, base, wall_particles),
+        equations=equations,
+        momentum_gradient=gradient_of(equations.momentum),
+        stress_gradient=gradient_of(equations.stress or equations.momentum),
+        continuity_gradient=gradient_of(equations.continuity),
+        gravity=(float(gravity[0]), float(gravity[1]), float(gravity[2])),
+        has_walls=wall_particles,
         approach=(layout.offset("v"), dim) if approach else None,
     )
+    terms = _scheme_terms(visc, kinds.density, fused, base, wall_particles, layout, dim, equations)
 
     def show(fields: Fields) -> tuple[tuple[str, ...], tuple[str, ...]]:
         return _visible(fields.reads, layout, bool(kinds.kernel)), _visible(fields.writes, layout, bool(kinds.kernel))
@@ -319,7 +325,6 @@ def _assemble(
     skipped: list[tuple[str, str]] = []
 
     stages.append(core.eos_stage(parts.eos, ctx, *show(declared[id(parts.eos)])))
-    gravity = gravity_of(parts.body_forces, dim)
     if isinstance(kinds.boundary, ParticleBoundary):
         wall_state = core.wall_state_stage(kinds.boundary, parts.eos, ctx, gravity, *show(declared[id(kinds.boundary)]))
         if wall_state is not None:
@@ -350,7 +355,7 @@ def _assemble(
 
     if needs_gradv and not fused_gradv:
         stages.append(core.gradient_stage(ctx, *show(Fields(reads=("x", "v", "rho", "m", "kd"), writes=("gradv",)))))
-    else:
+    elif not needs_gradv:
         skipped.append(("velocity gradient", "no component reads gradv"))
 
     if isinstance(visc, StressViscosity):
@@ -360,22 +365,25 @@ def _assemble(
     else:
         skipped.append(("viscosity", f"viscosity {visc.name!r}: inviscid"))
 
-    # the formulation's loop reads what its own terms read
+    if equations.summation_density is not None:
+        fields = Fields(reads=("x", "m"), writes=(equations.summation_density,))
+        stages.append(core.summation_density_stage(ctx, equations.summation_density, parts.formulation.name, *show(fields)))
+
+    # the formulation's loop reads what its own terms read, and writes the rates of its sums
     in_loop: list[Component] = [parts.formulation, *kinds.density, *fused]
     loop_fields = _union(declared[id(c)] for c in in_loop)
     if isinstance(visc, PairViscosity):
         loop_fields |= declared[id(visc)]
-    loop_fields = Fields(reads=loop_fields.reads, writes=declared[id(parts.formulation)].writes)
+    rates_written = (rate("x"), *(rate(s.rate_of) for s in equations.sums if s.rate_of is not None and s.rate_of != "x"))
+    own_writes = tuple(w for w in declared[id(parts.formulation)].writes if not w.endswith("/dt"))
+    loop_fields = Fields(reads=loop_fields.reads, writes=(*rates_written, *own_writes))
     if isinstance(visc, StressViscosity):
         loop_fields |= Fields(reads=("tau",))
     loop_fields |= Fields(reads=("vstar",))  # the advection velocity (v itself without a filter pass)
     loop_fields |= Fields(reads=("kd",))
-    notes = [
-        f"viscosity {visc.name} as pair term" if isinstance(visc, PairViscosity) else "",
-        f"velocity filter {filter_label} summed in this loop" if fused else "",
-        f"density term {' + '.join(t.name for t in kinds.density)} in the continuity equation" if kinds.density else "",
-    ]
-    stages.append(core.formulation_stage(parts.formulation, ctx, *show(loop_fields), note="; ".join(n for n in notes if n)))
+    stages.append(
+        core.formulation_stage(parts.formulation, ctx, terms, *show(loop_fields), note="; ".join(_loop_notes(terms, equations, fused)), mode=loop)
+    )
     if not kinds.density:
         skipped.append(("density diffusion", "no density term in the scheme"))
 
@@ -417,6 +425,75 @@ def _assemble(
         post_steps.append(core.state_correction(sc, ctx, *show(declared[id(sc)])))
     initialise = as_compiled(init) if init is not None else None
     return Pipeline(layout, chain, stages, skipped, ctx, post_steps, boundary, initialise)
+
+
+def _equations(formulation: Formulation, dim: int, layout: Layout) -> Equations:
+    """The formulation's declared equations, checked against the layout."""
+    eq = formulation.equations(dim)
+    where = f"formulation {formulation.name!r}"
+    problems = []
+    names = [s.name for s in eq.sums]
+    if len(set(names)) != len(names):
+        problems.append(Problem(f"{where} declares a sum name twice: {', '.join(names)}"))
+    for needed in ("v", "rho"):
+        if eq.rate_sum(needed) is None:
+            problems.append(Problem(f"{where} has no sum that is the rate of {needed!r} (Sum(..., rate_of={needed!r}))"))
+    for s in eq.sums:
+        if s.rate_of is None:
+            continue
+        if s.rate_of not in layout or not layout[s.rate_of].evolved:
+            problems.append(Problem(f"{where}: sum {s.name!r} is the rate of {s.rate_of!r}, which is not an evolved field"))
+        elif s.kind == "vector" and layout[s.rate_of].width != dim or s.kind == "scalar" and layout[s.rate_of].width != 1:
+            problems.append(Problem(f"{where}: sum {s.name!r} ({s.kind}) does not match the width of {s.rate_of!r}"))
+    if eq.summation_density is not None and eq.summation_density not in layout:
+        problems.append(Problem(f"{where} asks for the summation density in {eq.summation_density!r}, a field it does not add"))
+    if problems:
+        raise ConfigError(problems)
+    return eq
+
+
+def _scheme_terms(
+    visc: Viscosity,
+    density: Sequence[DensityTerm],
+    fused: Sequence[VelocityFilter],
+    ctx: CompileContext,
+    walls: bool,
+    layout: Layout,
+    dim: int,
+    equations: Equations,
+) -> SchemeTerms:
+    """The scheme's pair terms besides the formulation's, one-sided and two-sided."""
+    labels: list[tuple[str, str]] = []
+    momentum = momentum_pair = stress = stress_pair = None
+    if isinstance(visc, PairViscosity):
+        momentum = sum_vector_terms([visc.compile_pair(ctx)])
+        momentum_pair = sum_vector_pairs([_both(visc, ctx)])
+        labels.append(("viscosity", f"{visc.name} (pair term, {equations.momentum} gradient)"))
+    elif isinstance(visc, StressViscosity):
+        stress = make_stress_term(dim, layout.offset("tau"), equations.stress_of == "neighbour")
+        stress_pair = both_ends_stress(stress)
+        labels.append(("viscosity", f"{visc.name} (stress tau, {equations.stress or equations.momentum} gradient)"))
+    continuity = continuity_pair = None
+    if density:
+        continuity = sum_scalar_terms([t.compile(ctx) for t in density])
+        continuity_pair = sum_scalar_pairs([_both(t, ctx) for t in density])
+        where = "wall particles only" if equations.density_terms == "walls" else "every particle"
+        labels.append(("density", f"{' + '.join(t.name for t in density)} ({equations.continuity} gradient, {where})"))
+    advection = advection_pair = None
+    if fused:
+        advection = _advection(fused, ctx, walls)
+        advection_pair = _advection_pair(fused, ctx, walls)
+        labels.append(("velocity filter", f"{' + '.join(f.name for f in fused)} (in dx/dt)"))
+    return SchemeTerms(momentum, momentum_pair, stress, stress_pair, continuity, continuity_pair, advection, advection_pair, tuple(labels))
+
+
+def _loop_notes(terms: SchemeTerms, equations: Equations, fused: Sequence[VelocityFilter]) -> list[str]:
+    sums = ", ".join(f"{s.name}" + (f" -> d{s.rate_of}/dt" if s.rate_of else "") for s in equations.sums)
+    notes = [f"sums {sums}"]
+    notes.extend(f"{kind} {label}" for kind, label in terms.labels)
+    if not terms.labels:
+        notes.append("no other pair term in the scheme")
+    return notes
 
 
 def _advection(filters: Sequence[VelocityFilter], ctx: CompileContext, walls: bool) -> Any:

@@ -472,47 +472,198 @@ class StressViscosity(Viscosity):
 
 # -- formulations -----------------------------------------------------------------------
 
+#: The pair gradient an equation uses, from the corrected kernel gradients of a pair,
+#: ``G_ij`` seen from ``i`` and ``G_ji`` seen from ``j``: ``"evaluation_point"`` gives ``i``
+#: the gradient ``G_ij`` (and ``j`` its own ``G_ji``); ``"as_written"`` gives ``i`` the
+#: paper's ``-G_ji`` (and ``j`` ``-G_ij``); ``"antisymmetric"`` gives ``i``
+#: ``(G_ij - G_ji)/2`` and ``j`` its negative. Uncorrected, all three are ``grad_i W_ij``.
+PairGradient = Literal["evaluation_point", "as_written", "antisymmetric"]
+
+
+@dataclass(frozen=True)
+class Sum:
+    """A per-particle sum over the pairs that a formulation's pair body adds to.
+
+    Attributes
+    ----------
+    name
+        What it is, e.g. ``"dv"``; :meth:`sphkit.context.FormulationContext.slot`
+        gives its first element in a particle's sums.
+    kind
+        ``"scalar"`` (one element) or ``"vector"`` (three in the pair body's tuples,
+        x, y, z, of which those beyond the scene's dimension are never read; ``dim``
+        in a particle's sums).
+    rate_of
+        The evolved field whose rate the sum is (after the formulation's
+        ``finish``), or ``None`` for a sum the formulation only reads in ``finish``.
+    pairs
+        Whether the pair body adds to it (``False``: a per-particle quantity that
+        ``finish`` sets, e.g. ``drho/dt = -rho div v`` from the velocity gradient; the
+        pair body's tuples then leave it out).
+    """
+
+    name: str
+    kind: Literal["scalar", "vector"] = "scalar"
+    rate_of: str | None = None
+    pairs: bool = True
+
+    @property
+    def width(self) -> int:
+        return 3 if self.kind == "vector" else 1
+
+
+@dataclass(frozen=True)
+class Equations:
+    """What a formulation's pair body computes, and how the scheme's other terms join it.
+
+    The framework builds the loop over the pairs. For every pair it calls the
+    formulation's pair body and adds to the same sums the scheme's other pair terms:
+    the pair viscosity and the viscous stress to the rate of ``v`` (with the
+    ``momentum`` and ``stress`` pair gradients), the density terms to the rate of
+    ``rho`` (with the ``continuity`` gradient), the velocity filters to the rate of
+    ``x``. A formulation states which gradients its own equations use, so that the
+    scheme's terms use the same ones (the energy balance of a formulation depends on it).
+
+    Attributes
+    ----------
+    sums
+        The formulation's sums, in the order its pair body returns them. There must be
+        one that is the rate of ``v`` and one of ``rho``, and one for every evolved
+        field the formulation adds.
+    momentum
+        The pair gradient the scheme's pair viscosity uses in ``dv/dt``.
+    stress
+        The pair gradient of the viscous stress ``(c_i tau_i + c_j tau_j) . gamma``
+        (``None``: the ``momentum`` one); its weights are ``Physics.stress_weights``.
+    stress_of
+        ``"both"``: the stress of both ends enters, as above; ``"neighbour"``: only
+        ``c_j tau_j . gamma`` (a stress-divergence form; ``c_i`` is not read).
+    continuity
+        The pair gradient the scheme's density terms use in ``drho/dt``.
+    density_terms
+        Where the scheme's density terms act: on every particle (``"all"``) or on
+        wall particles only (``"walls"``: a formulation that does not evolve the
+        fluid's density, e.g. EDAC).
+    summation_density
+        A field (added by the formulation) into which the framework writes the kernel
+        sum of the masses, ``sum_j m_j W_ij`` (plain kernel, the particle itself
+        included), before the pairs: the density of summation-density schemes.
+    """
+
+    sums: tuple[Sum, ...] = (Sum("dv", "vector", "v"), Sum("drho", "scalar", "rho"))
+    momentum: PairGradient = "antisymmetric"
+    stress: PairGradient | None = None
+    stress_of: Literal["both", "neighbour"] = "both"
+    continuity: PairGradient = "antisymmetric"
+    density_terms: Literal["all", "walls"] = "all"
+    summation_density: str | None = None
+
+    def width(self, dim: int) -> int:
+        """The number of elements of a particle's sums of the formulation in ``dim``
+        dimensions (a vector sum has ``dim`` of them)."""
+        return sum(s.width if s.kind == "scalar" else dim for s in self.sums)
+
+    @property
+    def pair_width(self) -> int:
+        """The number of floats the pair body returns for each end of a pair (three per
+        vector sum, whatever the dimension)."""
+        return sum(s.width for s in self.sums if s.pairs)
+
+    def slot(self, name: str, dim: int) -> int:
+        """The first element of sum ``name`` in a particle's sums (``dim`` elements per vector)."""
+        k = 0
+        for s in self.sums:
+            if s.name == name:
+                return k
+            k += 1 if s.kind == "scalar" else dim
+        raise KeyError(f"no sum named {name!r}; the sums are {', '.join(s.name for s in self.sums)}")
+
+    def rate_sum(self, field: str) -> Sum | None:
+        """The sum that is the rate of ``field``, if any."""
+        return next((s for s in self.sums if s.rate_of == field), None)
+
+
+@dataclass(frozen=True)
+class Physics:
+    """A formulation's compiled physics: what it does per pair and per particle.
+
+    Attributes
+    ----------
+    pair
+        ``pair(P, i, j, q) -> to_i + to_j``: the pair's contributions to the sums of
+        ``i`` and then of ``j``, one flat tuple of floats: ``to_i`` in the order and
+        widths of :attr:`Equations.sums` (a vector sum is three floats; sums declared
+        with ``pairs=False`` left out), then ``to_j``
+        likewise (build the two and return ``to_i + to_j``; a tuple of two tuples
+        trips numba's parallel analysis). ``q`` is the pair
+        (:class:`sphkit.context.Pair`: separation ``x_i - x_j``, distance, ``h``,
+        kernel values and corrected gradients seen from both ends). Called once per
+        pair (``i <= j``, the particle with itself included) or, in a gather loop,
+        once per ordered pair with ``to_j`` discarded: it must not write to ``P``.
+    prepare
+        Optional ``prepare(P, i) -> None``, run for every particle before the pairs
+        (per-particle quantities the pairs read, e.g. ``p / rho^2`` into a field the
+        formulation adds).
+    finish
+        Optional ``finish(P, i, s) -> None``, run for every particle after the pairs:
+        ``s`` is the particle's sums (a float array; :meth:`FormulationContext.slot`),
+        which it may turn into rates in place (e.g. multiply a volume-weighted sum by
+        ``rho_i``). The scheme's pair viscosity and stress are already in the rate of
+        ``v``; the density terms and velocity filters are added after ``finish``.
+    advection
+        Optional ``advection(P, i) -> (ux, uy, uz)``: the velocity a particle moves
+        with, before the velocity filters summed in the loop (default: the filtered
+        velocity ``vstar``, ``v`` itself without a filter pass).
+    stress_weights
+        Optional ``stress_weights(P, i, j) -> (ci, cj)``: the weights of the viscous
+        stress in ``dv_i/dt``, ``(ci tau_i + cj tau_j) . gamma_ij`` (default
+        ``m_j / rho_i^2`` and ``m_j / rho_j^2``, the symmetric form); ``j``'s are
+        ``stress_weights(P, j, i)``.
+    """
+
+    pair: Callable[..., Any]
+    prepare: Callable[..., None] | None = None
+    finish: Callable[..., None] | None = None
+    advection: Callable[..., tuple[float, float, float]] | None = None
+    stress_weights: Callable[..., tuple[float, float]] | None = None
+
 
 class Formulation(Component):
-    """The momentum and continuity equations: the main pair loop of a scheme.
+    """The momentum and continuity equations of a scheme, as pair physics.
 
-    ``compile(ctx)`` returns ``rates(P, R, offsets, indices, kd, h) -> None``, a
-    compiled (parallel) loop that fills the rates of every evolved field of
-    every particle into ``R`` (``R[i, ctx.off("v")]`` is ``dv_i/dt``, and so
-    on). ``ctx`` is a :class:`sphkit.context.FormulationContext`: the kernel
-    with its corrections, the layout, and the scheme's other pair terms
-    combined into four functions that the loop calls for every pair and that
-    are no-ops when the scheme has none:
+    A formulation says what one pair of particles contributes to the sums of its two
+    ends (:meth:`compile` returns :class:`Physics`), which sums those are and which
+    pair gradients its equations use (:meth:`equations`). The framework builds the
+    loop over the pairs (each pair once, or a gather loop; serial or parallel), adds
+    the scheme's other terms to the matching sums (pair viscosity and viscous stress
+    to ``dv/dt``, density terms to ``drho/dt``, velocity filters to ``dx/dt``) and
+    writes the rates, so a formulation cannot leave a term of the scheme out, and
+    ``sphkit study explain`` says what the loop contains.
 
-    - ``ctx.momentum_term``: add to ``dv_i/dt`` (pair viscosity), with the
-      momentum equation's pair gradient;
-    - ``ctx.stress_term(i, j, P, ci, cj, gx, gy, gz)``: ``(ci tau_i + cj tau_j) . g``,
-      the viscous stress (a stress viscosity);
-    - ``ctx.continuity_term``: add to ``drho_i/dt`` (density diffusion), with
-      the continuity equation's pair gradient;
-    - ``ctx.advection_term``: add to ``dx_i/dt`` (a velocity filter summed in
-      this loop), with the kernel value seen from ``i``; the velocity to
-      advect with is in the columns ``ctx.off("vstar")`` (``v`` itself unless
-      a filter ran in a pass of its own).
-
-    A formulation declares its fields (:meth:`fields`: what it reads, writes and
-    adds; add an evolved field to evolve a quantity of your own) and what it
-    conserves: linear momentum (:meth:`conserves_momentum`) and energy
-    (:meth:`conserves_energy`: the pressure work of the momentum equation
-    cancels the internal energy change of the continuity equation pair by
-    pair). The conformance kit checks what is declared and reports the measured
-    residual of what is not.
+    A formulation declares its fields (:meth:`fields`: what it reads, and the fields
+    it adds; add an evolved field to evolve a quantity of your own, with a sum that is
+    its rate), what it conserves (linear momentum, :meth:`conserves_momentum`; energy,
+    :meth:`conserves_energy`) and whether it dissipates (:meth:`dissipates`). The
+    conformance kit checks what is declared, and the direction of the physics: a
+    pressure gradient pushes towards low pressure, a dissipative formulation removes
+    energy.
     """
 
     category: ClassVar[str] = "formulation"
 
     def fields(self, dim: int) -> Fields:
-        """What the loop reads and writes. List ``vstar`` only if the loop reads neighbours'
-        filtered velocities (then a velocity filter runs in a pass of its own before it);
-        the particle's own advection velocity (``ctx.off("vstar")``) is added by the assembly."""
-        return Fields(reads=("x", "v", "rho", "m", "p"), writes=(rate("x"), rate("v"), rate("rho")))
+        """What the pair body, ``prepare`` and ``finish`` read, and the fields the formulation
+        adds. The rates it writes follow from :meth:`equations`; list ``vstar`` only if the
+        pairs read neighbours' filtered velocities (a velocity filter then runs in a pass
+        of its own before the loop)."""
+        return Fields(reads=("x", "v", "rho", "m", "p"))
 
-    def compile(self, ctx: FormulationContext) -> RatesFunction:
+    def equations(self, dim: int) -> Equations:
+        """The sums the pair body adds to and the pair gradients of its equations."""
+        return Equations()
+
+    def compile(self, ctx: FormulationContext) -> Physics:
+        """The compiled pair physics (:class:`Physics`)."""
         raise NotImplementedError
 
     def conserves_momentum(self, consistency_order: int | None) -> bool:
@@ -524,6 +675,12 @@ class Formulation(Component):
         """Whether the inviscid rates satisfy ``sum_i m_i v_i . dv_i/dt + sum_i m_i
         (p_i/rho_i^2) drho_i/dt = 0`` exactly, when the kernel chain reproduces
         fields to ``consistency_order`` (``None``: the plain kernel)."""
+        return False
+
+    def dissipates(self) -> bool:
+        """Whether the formulation's own rates remove energy (a Riemann solver's
+        dissipation, a pressure damping): the conformance kit then checks the sign of
+        its energy rate, ``<= 0`` on every cloud and ``< 0`` on a compression."""
         return False
 
     def post_step(self, ctx: CompileContext) -> PostStepFunction | None:

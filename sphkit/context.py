@@ -1,16 +1,17 @@
 """What a component sees when it compiles its functions.
 
 Both contexts are frozen and complete when a component receives them: the
-assembly builds the layout, the kernel chain and (for the formulation) the
-combined pair terms first, then calls the components' ``compile`` methods.
+assembly builds the layout and the kernel chain first, then calls the components'
+``compile`` methods. :class:`Pair` is the pair a formulation's pair body receives.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from sphkit.chain import KernelChain
+from sphkit.jit import njit
 from sphkit.kernel_eval import CompiledKernel
 from sphkit.state import Layout
 
@@ -63,52 +64,86 @@ class CompileContext:
         """The first column of field ``name`` in the packed array."""
         return self.layout.offset(name)
 
+    def kernel_sum(self) -> Any:
+        """``kernel_sum(P, offsets, indices, h, i) -> float``: the summation density
+        ``sum_j m_j W_ij`` of particle ``i`` (plain kernel, ``i`` itself included), a
+        compiled function to call in a particle loop (one for every component that needs it)."""
+        return _kernel_sum(self.kernel.value, self.separation, self.cut, self.off("m"))
+
+
+def _kernel_sum(value: Any, separation: Any, cut: float, om: int) -> Any:
+    @njit(inline="always")
+    def kernel_sum(P, offsets, indices, h, i):  # type: ignore[no-untyped-def]
+        total = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            _rx, _ry, _rz, r = separation(P, i, j)
+            if r < cut * h:
+                total += P[j, om] * value(r, h)
+        return total
+
+    return kernel_sum
+
+
+class Pair(NamedTuple):
+    """One pair of particles ``(i, j)`` as a formulation's pair body sees it.
+
+    ``(rx, ry, rz) = x_i - x_j`` (minimum image), ``r`` its length, ``h`` the
+    smoothing length; ``wi`` and ``(gx, gy, gz) = G_ij`` the (corrected) kernel value
+    and gradient seen from ``i`` (``grad_x K*(x_i, r_j)``), ``wj`` and
+    ``(hx, hy, hz) = G_ji`` seen from ``j``. Uncorrected, ``wi = wj`` and
+    ``G_ji = -G_ij``. Components beyond the scene's dimension are zero.
+    """
+
+    rx: float
+    ry: float
+    rz: float
+    r: float
+    h: float
+    wi: float
+    gx: float
+    gy: float
+    gz: float
+    wj: float
+    hx: float
+    hy: float
+    hz: float
+
 
 @dataclass(frozen=True)
 class FormulationContext(CompileContext):
-    """A :class:`CompileContext` with the scheme's pair terms, combined.
-
-    Each is one compiled function, the sum of the scheme's components of its kind,
-    or a no-op that the compiler removes from the loop when there are none.
+    """A :class:`CompileContext` with what a formulation's physics needs besides.
 
     Attributes
     ----------
-    momentum_term
-        ``(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> (ax, ay, az)`` added to
-        ``dv_i/dt``; pass the momentum equation's pair gradient.
-    stress_term
-        ``(i, j, P, ci, cj, gx, gy, gz) -> (sx, sy, sz) = (ci tau_i + cj tau_j) . g``,
-        the viscous stress of a stress viscosity.
-    continuity_term
-        ``(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> float`` added to
-        ``drho_i/dt``; pass the continuity equation's pair gradient.
-    advection_term
-        ``(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> (dx, dy, dz)`` added to
-        ``dx_i/dt`` (a velocity filter summed in the formulation's loop); pass the
-        kernel value seen from ``i``. The velocity to advect with is the field
-        ``vstar`` (the columns of ``v`` unless a filter ran in its own pass).
-    momentum_pair, stress_pair, continuity_pair, advection_pair
-        The same terms seen from both ends of a pair, for loops that visit each pair
-        once (:func:`sphkit.pairloop.pairwise_loop`):
-        ``(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)`` returns the
-        term for ``i`` (kernel value ``wi``, gradient ``g``) and then for ``j``
-        (``wj``, ``hg``), equal to the one-sided term called as ``(j, i, P, -rx, -ry,
-        -rz, r, h, wj, hx, hy, hz)``; ``stress_pair(i, j, P, ci, cj, g.., di, dj, h..)``
-        likewise. Components that compile a two-sided form of their own share the
-        arithmetic of the two ends (the conformance kit checks it equals the one-sided).
+    equations
+        The formulation's own declaration (:meth:`sphkit.components.Formulation.equations`).
+    momentum_gradient, stress_gradient, continuity_gradient
+        ``gradient(q) -> (cx, cy, cz, ex, ey, ez)``: the declared pair gradient of the
+        momentum equation, of the viscous stress and of the continuity equation, seen
+        from ``i`` (``c``) and from ``j`` (``e``), for a :class:`Pair` ``q``: the ones
+        the scheme's terms use, so a pair body that uses them is consistent with them.
+    gravity
+        The scheme's body-force acceleration ``(gx, gy, gz)`` [m/s^2] (the framework adds
+        it to ``dv/dt`` of the fluid after the loop; a formulation needs it only for a
+        state of its own, e.g. a hydrostatic correction).
+    has_walls
+        Whether the scene has wall particles (``is_wall`` is then a real test).
     approach
-        ``(column of v, dim)`` when the run's time step takes PySPH's pair signal: a
-        loop built with :func:`sphkit.pairloop.pairwise_loop` (``approach=ctx.approach``)
-        then returns the largest ``|v_ij . r_ij| / r_ij^2`` of its pairs, sparing the
-        time step its own pass over the pairs; ``None`` otherwise.
+        ``(column of v, dim)`` when the run's time step takes PySPH's pair signal (the
+        framework's loop then measures the largest ``|v_ij . r_ij| / r_ij^2`` of its
+        pairs); ``None`` otherwise.
     """
 
-    momentum_term: Any = None
-    stress_term: Any = None
-    continuity_term: Any = None
-    advection_term: Any = None
-    momentum_pair: Any = None
-    stress_pair: Any = None
-    continuity_pair: Any = None
-    advection_pair: Any = None
+    equations: Any = None
+    momentum_gradient: Any = None
+    stress_gradient: Any = None
+    continuity_gradient: Any = None
+    gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    has_walls: bool = False
     approach: tuple[int, int] | None = None
+
+    def slot(self, name: str) -> int:
+        """The first element of the formulation's sum ``name`` in a particle's sums
+        (the array ``finish`` receives)."""
+        return int(self.equations.slot(name, self.dim))

@@ -21,6 +21,7 @@ from sphkit.components import (
     EquationOfState,
     ForceBoundary,
     Formulation,
+    Physics,
     KernelCorrection,
     ParticleBoundary,
     StateCorrection,
@@ -28,6 +29,8 @@ from sphkit.components import (
     VelocityFilter,
 )
 from sphkit.context import CompileContext, FormulationContext
+from sphkit.errors import ConfigError, Problem
+from sphkit.formloop import SchemeTerms, formulation_loop
 from sphkit.jit import njit, njit_parallel, njit_particles, prange
 from sphkit.kernel_eval import as_compiled
 from sphkit.terms import sum_vector_terms
@@ -271,16 +274,48 @@ def stress_stage(visc: StressViscosity, ctx: CompileContext, reads: Names, write
     return Stage(f"viscous stress {visc.name}", visc.name, "particles", reads, writes, run)
 
 
-def formulation_stage(formulation: Formulation, ctx: FormulationContext, reads: Names, writes: Names, note: str) -> Stage:
-    rates = formulation.compile(ctx)
+def formulation_stage(
+    formulation: Formulation, ctx: FormulationContext, terms: SchemeTerms, reads: Names, writes: Names, note: str, mode: str = "pairs"
+) -> Stage:
+    physics = formulation.compile(ctx)
+    if not isinstance(physics, Physics):
+        raise ConfigError(
+            [
+                Problem(
+                    f"formulation {formulation.name!r}: compile(ctx) returned {type(physics).__name__}, not "
+                    "sphkit.components.Physics (a formulation gives its pair physics and the framework builds the "
+                    "loop; see docs/plugin-guide.md, 'A formulation')",
+                    path=("scheme", "formulation"),
+                )
+            ]
+        )
+    rated = {s.rate_of for s in ctx.equations.sums}
+    unchanged = tuple(f.name for f in formulation.fields(ctx.dim).adds if f.evolved and f.name not in rated)
+    rates = formulation_loop(physics, ctx, terms, mode, unchanged)
 
     def run(b: Buffers) -> None:
-        # a pair-once loop built with approach= returns PySPH's time-step signal
+        # the loop returns PySPH's time-step signal when the context asks for it
         out = rates(b.P, b.R, b.offsets, b.indices, b.kd, b.h)
-        if ctx.approach is not None and out is not None:
+        if ctx.approach is not None:
             b.approach = float(out)
 
-    return Stage(f"formulation {formulation.name}", formulation.name, "pairs", reads, writes, run, note=note)
+    loop = "pairs, each once" if mode == "pairs" else "pairs (gather)"
+    return Stage(f"formulation {formulation.name}", formulation.name, loop, reads, writes, run, note=note)
+
+
+def summation_density_stage(ctx: CompileContext, field: str, provider: str, reads: Names, writes: Names) -> Stage:
+    kernel_sum = ctx.kernel_sum()
+    col = ctx.off(field)
+
+    @njit_particles
+    def summation(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float) -> None:
+        for i in prange(P.shape[0]):
+            P[i, col] = kernel_sum(P, offsets, indices, h, i)
+
+    def run(b: Buffers) -> None:
+        summation(b.P, b.offsets, b.indices, b.h)
+
+    return Stage(f"summation density into {field}", provider, "pairs", reads, writes, run, note="sum_j m_j W_ij, plain kernel")
 
 
 def body_force_stage(g: np.ndarray, ctx: CompileContext, names: str, reads: Names, writes: Names) -> Stage:

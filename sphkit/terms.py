@@ -82,9 +82,11 @@ def _add_scalar(a: Any, b: Any) -> Any:
     return term
 
 
-def make_stress_term(dim: int, otau: int) -> Any:
+def make_stress_term(dim: int, otau: int, neighbour_only: bool = False) -> Any:
     """``stress(i, j, P, ci, cj, gx, gy, gz) = (ci tau_i + cj tau_j) . g`` for the
-    row-major ``dim x dim`` stress stored from column ``otau``."""
+    row-major ``dim x dim`` stress stored from column ``otau`` (``neighbour_only``:
+    ``cj tau_j . g``, ``ci`` not read)."""
+    own = not neighbour_only
 
     @njit(inline="always")
     def stress(i, j, P, ci, cj, gx, gy, gz):  # type: ignore[no-untyped-def]
@@ -94,7 +96,9 @@ def make_stress_term(dim: int, otau: int) -> Any:
         for a in range(dim):
             s = 0.0
             for b in range(dim):
-                t = ci * P[i, otau + a * dim + b] + cj * P[j, otau + a * dim + b]
+                t = cj * P[j, otau + a * dim + b]
+                if own:
+                    t = ci * P[i, otau + a * dim + b] + t
                 s += t * (gx if b == 0 else (gy if b == 1 else gz))
             if a == 0:
                 sx = s

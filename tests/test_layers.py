@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("numerics", ("sphkit.neighbours", "sphkit.geometry", "sphkit.kernel_eval", "sphkit.chain", "sphkit.state",
                   "sphkit.timestep", "sphkit.terms", "sphkit.context", "sphkit.pairloop")),
     # a scheme becomes a time loop
-    ("engine", ("sphkit.assembly", "sphkit.stages", "sphkit.energy", "sphkit.simulation", "sphkit.scene")),
+    ("engine", ("sphkit.assembly", "sphkit.formloop", "sphkit.stages", "sphkit.energy", "sphkit.simulation", "sphkit.scene")),
     # study files: schema, variants, sweeps, cases, checks
     ("study", ("sphkit.study", "sphkit.study.*")),
     # running studies: case directories, executors, the scheduler
@@ -38,6 +38,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
 EXCEPTIONS = {
     # `sphkit.run_study` and friends: the public façade imports the Python API on first use
     ("sphkit", "sphkit.api"),
+    # `sphkit.SchemeParts`: the public name of the parts a plugin's tests assemble, imported on first use
+    ("sphkit", "sphkit.assembly"),
 }
 
 

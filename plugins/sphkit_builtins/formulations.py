@@ -25,10 +25,9 @@ from typing import Literal
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import FieldSpec, Fields, Formulation, rate
+from sphkit.components import Equations, FieldSpec, Fields, Formulation, Physics, Sum
 from sphkit.context import FormulationContext
 from sphkit.jit import njit
-from sphkit.pairloop import pairwise_loop
 
 
 class SymmetricParams(ParamsModel):
@@ -120,12 +119,18 @@ class Symmetric(Formulation):
         u = "vstar" if self.params.continuity_velocity == "filtered" else "v"
         return Fields(
             reads=("x", "rho", "m", "p", u),
-            writes=(rate("x"), rate("v"), rate("rho"), "p_over_rho2", "volume"),
+            writes=("p_over_rho2", "volume"),
             adds=(
                 FieldSpec("p_over_rho2", description="p / rho^2 of the last evaluation"),
                 FieldSpec("volume", description="m / rho of the last evaluation [m^dim]"),
             ),
         )
+
+    def equations(self, dim: int) -> Equations:
+        # the momentum equation's pair gradient gamma_ij; the continuity equation's G_ij or the same
+        momentum = self.params.corrected_pairing
+        continuity = "evaluation_point" if self.params.continuity_gradient == "evaluation_point" else momentum
+        return Equations(momentum=momentum, continuity=continuity)
 
     def conserves_momentum(self, consistency_order: int | None) -> bool:
         return consistency_order is None or self.params.corrected_pairing == "antisymmetric"
@@ -137,85 +142,42 @@ class Symmetric(Formulation):
             return matched
         return matched and p.corrected_pairing == "antisymmetric" and p.continuity_gradient == "momentum"
 
-    def compile(self, ctx: FormulationContext):  # type: ignore[no-untyped-def]
+    def compile(self, ctx: FormulationContext) -> Physics:
         p = self.params
-        dim = ctx.dim
-        both, separation, cut = ctx.chain.pair_both, ctx.separation, ctx.cut
-        momentum_pair, stress_pair = ctx.momentum_pair, ctx.stress_pair
-        continuity_pair, advection_pair = ctx.continuity_pair, ctx.advection_pair
-        as_written = p.corrected_pairing == "as_written"
-        at_i = p.corrected_pairing == "evaluation_point"
+        momentum_gradient, continuity_gradient = ctx.momentum_gradient, ctx.continuity_gradient
         by_volume = p.continuity_weights == "volume"
         squared = p.momentum_weights == "density_squared"
-        continuity_at_i = p.continuity_gradient == "evaluation_point"
-        ox, ov, orho, om, op = ctx.off("x"), ctx.off("v"), ctx.off("rho"), ctx.off("m"), ctx.off("p")
-        oadv = ctx.off("vstar")
-        ou = oadv if p.continuity_velocity == "filtered" else ov
-
+        ov, orho, om, op = ctx.off("v"), ctx.off("rho"), ctx.off("m"), ctx.off("p")
+        ou = ctx.off("vstar") if p.continuity_velocity == "filtered" else ov
         opr, ovol = ctx.off("p_over_rho2"), ctx.off("volume")
+        drho = ctx.slot("drho")
+        dim = ctx.dim
 
         @njit(inline="always")
-        def add_end(sums_of, row, ax, ay, az, d, dd, fx, fy, fz):  # type: ignore[no-untyped-def]
-            # one end's sums, row `row` of `sums_of`: dv/dt, the weighted continuity sum, the continuity terms, dx/dt
-            sums_of[row, 0] += ax
-            sums_of[row, dim] += d
-            sums_of[row, dim + 1] += dd
-            sums_of[row, dim + 2] += fx
-            if dim > 1:
-                sums_of[row, 1] += ay
-                sums_of[row, dim + 3] += fy
-            if dim > 2:
-                sums_of[row, 2] += az
-                sums_of[row, dim + 4] += fz
-
-        @njit(inline="always")
-        def body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj):  # type: ignore[no-untyped-def]
-            w, gx, gy, gz, wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
-            # the momentum equation's pair gradient seen from i (c) and from j (e)
-            if at_i:
-                cx, cy, cz = gx, gy, gz
-                ex, ey, ez = hx, hy, hz
-            elif as_written:
-                cx, cy, cz = -hx, -hy, -hz
-                ex, ey, ez = -gx, -gy, -gz
-            else:
-                cx, cy, cz = 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
-                ex, ey, ez = -cx, -cy, -cz
+        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+            # gamma_ij seen from i (c) and from j (e); the continuity equation's gradient (u, w)
+            cx, cy, cz, ex, ey, ez = momentum_gradient(q)
+            ux, uy, uz, wx, wy, wz = continuity_gradient(q)
             mi = P[i, om]
             mj = P[j, om]
-            rho_i = P[i, orho]
-            rho_j = P[j, orho]
             if squared:
                 pij = P[i, opr] + P[j, opr]
             else:
-                pij = (P[i, op] + P[j, op]) / (rho_i * rho_j)
-            vix, viy, viz, vjx, vjy, vjz = momentum_pair(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz, wj, ex, ey, ez)
-            six, siy, siz, sjx, sjy, sjz = stress_pair(
-                i, j, P, mj / (rho_i * rho_i), mj / (rho_j * rho_j), cx, cy, cz,
-                mi / (rho_j * rho_j), mi / (rho_i * rho_i), ex, ey, ez,
-            )
-            # the continuity equation's gradient seen from i (u) and from j (q)
-            if continuity_at_i:
-                ux, uy, uz = gx, gy, gz
-                qx, qy, qz = hx, hy, hz
-            else:
-                ux, uy, uz = cx, cy, cz
-                qx, qy, qz = ex, ey, ez
+                pij = (P[i, op] + P[j, op]) / (P[i, orho] * P[j, orho])
             dux = P[i, ou] - P[j, ou]
             duy = P[i, ou + 1] - P[j, ou + 1] if dim > 1 else 0.0
             duz = P[i, ou + 2] - P[j, ou + 2] if dim > 2 else 0.0
             di = dux * ux + duy * uy + duz * uz
-            dj = -(dux * qx + duy * qy + duz * qz)
+            dj = -(dux * wx + duy * wy + duz * wz)
             if by_volume:
                 di *= P[j, ovol]
                 dj *= P[i, ovol]
             else:
                 di *= mj
                 dj *= mi
-            ddi, ddj = continuity_pair(i, j, P, rx, ry, rz, r, h, w, ux, uy, uz, wj, qx, qy, qz)
-            fix, fiy, fiz, fjx, fjy, fjz = advection_pair(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz, wj, hx, hy, hz)
-            add_end(S, i, -mj * pij * cx + vix + six, -mj * pij * cy + viy + siy, -mj * pij * cz + viz + siz, di, ddi, fix, fiy, fiz)
-            add_end(T, tj, -mi * pij * ex + vjx + sjx, -mi * pij * ey + vjy + sjy, -mi * pij * ez + vjz + sjz, dj, ddj, fjx, fjy, fjz)
+            to_i = (-mj * pij * cx, -mj * pij * cy, -mj * pij * cz, di)
+            to_j = (-mi * pij * ex, -mi * pij * ey, -mi * pij * ez, dj)
+            return to_i + to_j
 
         @njit(inline="always")
         def prepare(P, i):  # type: ignore[no-untyped-def]
@@ -224,15 +186,11 @@ class Symmetric(Formulation):
             P[i, ovol] = P[i, om] / P[i, orho]
 
         @njit(inline="always")
-        def finish(P, R, kd, i, s, work):  # type: ignore[no-untyped-def]
-            for a in range(dim):
-                R[i, ov + a] = s[a]
-                R[i, ox + a] = P[i, oadv + a] + s[dim + 2 + a]
-            R[i, orho] = (P[i, orho] * s[dim] if by_volume else s[dim]) + s[dim + 1]
+        def finish(P, i, s):  # type: ignore[no-untyped-def]
+            if by_volume:
+                s[drho] = P[i, orho] * s[drho]
 
-        rates = pairwise_loop(body, 2 * dim + 2, finish, separation, cut, prepare, approach=ctx.approach)
-
-        return rates
+        return Physics(pair=pair, prepare=prepare, finish=finish)
 
 
 class StressDivergence(Formulation):
@@ -282,8 +240,17 @@ class StressDivergence(Formulation):
     def fields(self, dim: int) -> Fields:
         return Fields(
             reads=("x", "rho", "m", "p", "gradv"),
-            writes=(rate("x"), rate("v"), rate("rho"), "volume"),
+            writes=("volume",),
             adds=(FieldSpec("volume", description="m / rho of the last evaluation [m^dim]"),),
+        )
+
+    def equations(self, dim: int) -> Equations:
+        # the pressure and stress of j act on i along G_ji; a pair viscosity along the antisymmetric
+        # gamma_ij; density terms along G_ij. The stress weights (0, V_j / rho_i) with the
+        # 'as_written' gradient -G_ji give -(V_j / rho_i) tau_j G_ji, the stress part of eq. (15).
+        sums = (Sum("dv", "vector", "v"), Sum("drho", "scalar", "rho", pairs=False))
+        return Equations(
+            sums=sums, momentum="antisymmetric", stress="as_written", stress_of="neighbour", continuity="evaluation_point"
         )
 
     def conserves_momentum(self, consistency_order: int | None) -> bool:
@@ -292,53 +259,26 @@ class StressDivergence(Formulation):
     def conserves_energy(self, consistency_order: int | None) -> bool:
         return consistency_order is not None
 
-    def compile(self, ctx: FormulationContext):  # type: ignore[no-untyped-def]
+    def compile(self, ctx: FormulationContext) -> Physics:
         dim = ctx.dim
-        both, separation, cut = ctx.chain.pair_both, ctx.separation, ctx.cut
-        momentum_pair, stress_pair = ctx.momentum_pair, ctx.stress_pair
-        continuity_pair, advection_pair = ctx.continuity_pair, ctx.advection_pair
-        ox, ov, orho, om, op = ctx.off("x"), ctx.off("v"), ctx.off("rho"), ctx.off("m"), ctx.off("p")
-        og = ctx.off("gradv")
-        oadv = ctx.off("vstar")
-
-        ovol = ctx.off("volume")
+        orho, om, op = ctx.off("rho"), ctx.off("m"), ctx.off("p")
+        og, ovol = ctx.off("gradv"), ctx.off("volume")
+        drho = ctx.slot("drho")
 
         @njit(inline="always")
-        def add_end(sums_of, row, ax, ay, az, dd, fx, fy, fz):  # type: ignore[no-untyped-def]
-            # one end's sums, row `row` of `sums_of`: dv/dt, the continuity terms, dx/dt
-            sums_of[row, 0] += ax
-            sums_of[row, dim] += dd
-            sums_of[row, dim + 1] += fx
-            if dim > 1:
-                sums_of[row, 1] += ay
-                sums_of[row, dim + 2] += fy
-            if dim > 2:
-                sums_of[row, 2] += az
-                sums_of[row, dim + 3] += fz
-
-        @njit(inline="always")
-        def body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj):  # type: ignore[no-untyped-def]
-            w, gx, gy, gz, wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
-            # i: -(V_j/rho_i) sigma_j G_ji; j: -(V_i/rho_j) sigma_i G_ij, with sigma = -p I + tau
-            tix, tiy, tiz, tjx, tjy, tjz = stress_pair(i, j, P, 0.0, 1.0, hx, hy, hz, 0.0, 1.0, gx, gy, gz)
-            pi = P[i, op]
-            pj = P[j, op]
+        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+            # i: -(V_j/rho_i) sigma_j G_ji with sigma = -p I (the stress tau is the framework's)
             fi = -P[j, ovol] / P[i, orho]
             fj = -P[i, ovol] / P[j, orho]
-            cx, cy, cz = 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
-            vix, viy, viz, vjx, vjy, vjz = momentum_pair(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz, wj, -cx, -cy, -cz)
-            ddi, ddj = continuity_pair(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz, wj, hx, hy, hz)
-            eix, eiy, eiz, ejx, ejy, ejz = advection_pair(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz, wj, hx, hy, hz)
-            add_end(
-                S, i,
-                fi * (-pj * hx + tix) + vix, fi * (-pj * hy + tiy) + viy, fi * (-pj * hz + tiz) + viz,
-                ddi, eix, eiy, eiz,
-            )
-            add_end(
-                T, tj,
-                fj * (-pi * gx + tjx) + vjx, fj * (-pi * gy + tjy) + vjy, fj * (-pi * gz + tjz) + vjz,
-                ddj, ejx, ejy, ejz,
-            )
+            pi = P[i, op]
+            pj = P[j, op]
+            to_i = (fi * (-pj * q.hx), fi * (-pj * q.hy), fi * (-pj * q.hz))
+            to_j = (fj * (-pi * q.gx), fj * (-pi * q.gy), fj * (-pi * q.gz))
+            return to_i + to_j
+
+        @njit(inline="always")
+        def stress_weights(P, i, j):  # type: ignore[no-untyped-def]
+            return 0.0, P[j, ovol] / P[i, orho]
 
         @njit(inline="always")
         def prepare(P, i):  # type: ignore[no-untyped-def]
@@ -346,18 +286,14 @@ class StressDivergence(Formulation):
             P[i, ovol] = P[i, om] / P[i, orho]
 
         @njit(inline="always")
-        def finish(P, R, kd, i, s, work):  # type: ignore[no-untyped-def]
+        def finish(P, i, s):  # type: ignore[no-untyped-def]
+            # drho_i/dt = -rho_i tr(grad v)_i
             div = 0.0
             for a in range(dim):
                 div += P[i, og + a * dim + a]
-            for a in range(dim):
-                R[i, ov + a] = s[a]
-                R[i, ox + a] = P[i, oadv + a] + s[dim + 1 + a]
-            R[i, orho] = -P[i, orho] * div + s[dim]
+            s[drho] = -P[i, orho] * div
 
-        rates = pairwise_loop(body, 2 * dim + 1, finish, separation, cut, prepare, approach=ctx.approach)
-
-        return rates
+        return Physics(pair=pair, prepare=prepare, finish=finish, stress_weights=stress_weights)
 
 
 @hookimpl

@@ -6,9 +6,9 @@ from __future__ import annotations
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Fields, FieldSpec, Formulation, StateCorrection, rate
+from sphkit.components import Equations, Fields, FieldSpec, Formulation, Physics, StateCorrection, Sum
 from sphkit.context import CompileContext, FormulationContext
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit, njit_parallel, prange
 
 #: The evolved field that holds the transport velocity less the momentum velocity.
 SHIFT = "dv_transport"
@@ -97,14 +97,17 @@ class TransportVelocity(Formulation):
 
     def fields(self, dim: int) -> Fields:
         reads = ("x", "v", "rho", "m", "p", "vstar", SHIFT, "kind")
-        writes = (rate("x"), rate("v"), rate("rho"), rate(SHIFT))
         spec = FieldSpec(
             SHIFT,
             "vector",
             evolved=True,
             description="transport velocity less the velocity, v~ - v, reset to zero after every step [m/s]",
         )
-        return Fields(reads=reads, writes=writes, adds=(spec,))
+        return Fields(reads=reads, adds=(spec,))
+
+    def equations(self, dim: int) -> Equations:
+        sums = (Sum("dv", "vector", "v"), Sum("drho", "scalar", "rho"), Sum("background", "vector", SHIFT))
+        return Equations(sums=sums, momentum="antisymmetric", continuity="antisymmetric")
 
     def conserves_momentum(self, consistency_order: int | None) -> bool:
         return True
@@ -112,112 +115,80 @@ class TransportVelocity(Formulation):
     def conserves_energy(self, consistency_order: int | None) -> bool:
         return False
 
-    def compile(self, ctx: FormulationContext):  # type: ignore[no-untyped-def]
-        dim = ctx.dim
-        both, separation, cut, is_wall = ctx.chain.pair_both, ctx.separation, ctx.cut, ctx.is_wall
-        momentum_term, stress_term = ctx.momentum_term, ctx.stress_term
-        continuity_term, advection_term = ctx.continuity_term, ctx.advection_term
+    def compile(self, ctx: FormulationContext) -> Physics:
+        dim, is_wall = ctx.dim, ctx.is_wall
+        gamma = ctx.momentum_gradient
         pb = float(self.params.background_pressure) * ctx.rho0 * ctx.c0 * ctx.c0
         extra = bool(self.params.extra_stress)
-        ox, ov, orho, om, op = ctx.off("x"), ctx.off("v"), ctx.off("rho"), ctx.off("m"), ctx.off("p")
+        ov, orho, om, op = ctx.off("v"), ctx.off("rho"), ctx.off("m"), ctx.off("p")
         oadv, osh = ctx.off("vstar"), ctx.off(SHIFT)
+        back = ctx.slot("background")
 
-        @njit_parallel
-        def rates(P, R, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
-            n = P.shape[0]
-            for i in prange(n):
-                rho_i = P[i, orho]
-                m_i = P[i, om]
-                vol_i = m_i / rho_i
-                p_i = P[i, op]
-                ax = 0.0
-                ay = 0.0
-                az = 0.0
-                bx = 0.0
-                by = 0.0
-                bz = 0.0
-                fx = -0.0
-                fy = -0.0
-                fz = -0.0
-                drho = 0.0
-                dd = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    rx, ry, rz, r = separation(P, i, j)
-                    if r >= cut * h:
-                        continue  # in the neighbour list's skin
-                    w, gx, gy, gz, _wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
-                    cx = 0.5 * (gx - hx)
-                    cy = 0.5 * (gy - hy)
-                    cz = 0.5 * (gz - hz)
-                    rho_j = P[j, orho]
-                    m_j = P[j, om]
-                    vol_j = m_j / rho_j
-                    cij = (vol_i * vol_i + vol_j * vol_j) / m_i
-                    pt = (rho_j * p_i + rho_i * P[j, op]) / (rho_i + rho_j)
-                    ax -= cij * pt * cx
-                    ay -= cij * pt * cy
-                    az -= cij * pt * cz
-                    bx -= cij * pb * cx
-                    by -= cij * pb * cy
-                    bz -= cij * pb * cz
-                    # (v~_i - v~_j) . gamma, v~ = v (or the filtered v*) + (v~ - v)
-                    du = (P[i, oadv] + P[i, osh] - P[j, oadv] - P[j, osh]) * cx
-                    if dim > 1:
-                        du += (P[i, oadv + 1] + P[i, osh + 1] - P[j, oadv + 1] - P[j, osh + 1]) * cy
-                    if dim > 2:
-                        du += (P[i, oadv + 2] + P[i, osh + 2] - P[j, oadv + 2] - P[j, osh + 2]) * cz
-                    drho += m_j * du
-                    if extra:
-                        # (A_i + A_j)/2 . gamma, A = rho v (x) (v~ - v)
-                        si = P[i, osh] * cx
-                        sj = P[j, osh] * cx
-                        if dim > 1:
-                            si += P[i, osh + 1] * cy
-                            sj += P[j, osh + 1] * cy
-                        if dim > 2:
-                            si += P[i, osh + 2] * cz
-                            sj += P[j, osh + 2] * cz
-                        si *= 0.5 * cij * rho_i
-                        sj *= 0.5 * cij * rho_j
-                        ax += si * P[i, ov] + sj * P[j, ov]
-                        if dim > 1:
-                            ay += si * P[i, ov + 1] + sj * P[j, ov + 1]
-                        if dim > 2:
-                            az += si * P[i, ov + 2] + sj * P[j, ov + 2]
-                    vx, vy, vz = momentum_term(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz)
-                    ax += vx
-                    ay += vy
-                    az += vz
-                    sx, sy, sz = stress_term(i, j, P, 0.5 * cij, 0.5 * cij, cx, cy, cz)
-                    ax += sx
-                    ay += sy
-                    az += sz
-                    dd += continuity_term(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz)
-                    ex, ey, ez = advection_term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
-                    fx += ex
-                    fy += ey
-                    fz += ez
-                if is_wall(P, i):
-                    bx = 0.0
-                    by = 0.0
-                    bz = 0.0
-                R[i, ov] = ax
-                R[i, osh] = bx
+        @njit(inline="always")
+        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+            cx, cy, cz, _ex, _ey, _ez = gamma(q)
+            rho_i = P[i, orho]
+            rho_j = P[j, orho]
+            m_i = P[i, om]
+            m_j = P[j, om]
+            vol_i = m_i / rho_i
+            vol_j = m_j / rho_j
+            vv = vol_i * vol_i + vol_j * vol_j
+            pt = (rho_j * P[i, op] + rho_i * P[j, op]) / (rho_i + rho_j)
+            # (v~_i - v~_j) . gamma, v~ = v (or the filtered v*) + (v~ - v)
+            du = (P[i, oadv] + P[i, osh] - P[j, oadv] - P[j, osh]) * cx
+            if dim > 1:
+                du += (P[i, oadv + 1] + P[i, osh + 1] - P[j, oadv + 1] - P[j, osh + 1]) * cy
+            if dim > 2:
+                du += (P[i, oadv + 2] + P[i, osh + 2] - P[j, oadv + 2] - P[j, osh + 2]) * cz
+            # the pair's force, (V_i^2 + V_j^2)(-p~ gamma + (A_i + A_j)/2 . gamma), and the background push
+            fx = -pt * cx
+            fy = -pt * cy
+            fz = -pt * cz
+            if extra:
+                # (A_i + A_j)/2 . gamma, A = rho v (x) (v~ - v)
+                si = P[i, osh] * cx
+                sj = P[j, osh] * cx
                 if dim > 1:
-                    R[i, ov + 1] = ay
-                    R[i, osh + 1] = by
+                    si += P[i, osh + 1] * cy
+                    sj += P[j, osh + 1] * cy
                 if dim > 2:
-                    R[i, ov + 2] = az
-                    R[i, osh + 2] = bz
-                R[i, orho] = drho + dd
-                R[i, ox] = P[i, oadv] + P[i, osh] + fx
+                    si += P[i, osh + 2] * cz
+                    sj += P[j, osh + 2] * cz
+                si *= 0.5 * rho_i
+                sj *= 0.5 * rho_j
+                fx += si * P[i, ov] + sj * P[j, ov]
                 if dim > 1:
-                    R[i, ox + 1] = P[i, oadv + 1] + P[i, osh + 1] + fy
+                    fy += si * P[i, ov + 1] + sj * P[j, ov + 1]
                 if dim > 2:
-                    R[i, ox + 2] = P[i, oadv + 2] + P[i, osh + 2] + fz
+                    fz += si * P[i, ov + 2] + sj * P[j, ov + 2]
+            to_i = (vv * fx / m_i, vv * fy / m_i, vv * fz / m_i, m_j * du, -vv * pb * cx / m_i, -vv * pb * cy / m_i, -vv * pb * cz / m_i)
+            to_j = (-vv * fx / m_j, -vv * fy / m_j, -vv * fz / m_j, m_i * du, vv * pb * cx / m_j, vv * pb * cy / m_j, vv * pb * cz / m_j)
+            return to_i + to_j
 
-        return rates
+        @njit(inline="always")
+        def stress_weights(P, i, j):  # type: ignore[no-untyped-def]
+            vol_i = P[i, om] / P[i, orho]
+            vol_j = P[j, om] / P[j, orho]
+            c = 0.5 * (vol_i * vol_i + vol_j * vol_j) / P[i, om]
+            return c, c
+
+        @njit(inline="always")
+        def advection(P, i):  # type: ignore[no-untyped-def]
+            # the particles move with v~ = v* + (v~ - v)
+            return (
+                P[i, oadv] + P[i, osh],
+                P[i, oadv + 1] + P[i, osh + 1] if dim > 1 else 0.0,
+                P[i, oadv + 2] + P[i, osh + 2] if dim > 2 else 0.0,
+            )
+
+        @njit(inline="always")
+        def finish(P, i, s):  # type: ignore[no-untyped-def]
+            if is_wall(P, i):  # walls take no background push
+                for a in range(dim):
+                    s[back + a] = 0.0
+
+        return Physics(pair=pair, finish=finish, advection=advection, stress_weights=stress_weights)
 
     def post_step(self, ctx: CompileContext):  # type: ignore[no-untyped-def]
         """``v~ - v = 0`` after every step: the next step starts from ``v~ = v``."""
@@ -264,20 +235,14 @@ class SummationDensity(StateCorrection):
         )
 
     def compile(self, ctx: CompileContext):  # type: ignore[no-untyped-def]
-        value, separation, is_wall, cut = ctx.kernel.value, ctx.separation, ctx.is_wall, ctx.cut
-        orho, om, osum = ctx.off("rho"), ctx.off("m"), ctx.off("rho_summation")
+        kernel_sum, is_wall = ctx.kernel_sum(), ctx.is_wall
+        orho, osum = ctx.off("rho"), ctx.off("rho_summation")
 
         @njit_parallel
         def apply(P, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
             n = P.shape[0]
             for i in prange(n):
-                total = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    _rx, _ry, _rz, r = separation(P, i, j)
-                    if r < cut * h:
-                        total += P[j, om] * value(r, h)
-                P[i, osum] = total
+                P[i, osum] = kernel_sum(P, offsets, indices, h, i)
             for i in prange(n):
                 if not is_wall(P, i):
                     P[i, orho] = P[i, osum]

@@ -34,6 +34,9 @@ class RateProbe:
         Reference density for the EOS (default: mean of ``rho``).
     periods
         Periodic box lengths per direction (0 = not periodic).
+    loop
+        The formulation's loop: ``"pairs"`` (each pair once, as a simulation runs it) or
+        ``"gather"`` (every particle over all its neighbours, with the one-sided terms).
     """
 
     def __init__(
@@ -46,13 +49,14 @@ class RateProbe:
         h: float,
         rho0: float | None = None,
         periods: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        loop: str = "pairs",
     ):
         x = np.ascontiguousarray(x, dtype=np.float64)
         n, dim = x.shape
         self.dim = dim
         self.h = float(h)
         self.rho0 = float(np.mean(rho)) if rho0 is None else float(rho0)
-        self.pipeline: Pipeline = assemble(parts, dim, self.rho0, periods)
+        self.pipeline: Pipeline = assemble(parts, dim, self.rho0, periods, loop=loop)
         lay: Layout = self.pipeline.layout
         self.layout = lay
         P = lay.allocate(n)

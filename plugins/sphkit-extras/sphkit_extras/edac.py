@@ -5,9 +5,9 @@ from __future__ import annotations
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Fields, FieldSpec, Formulation, rate
+from sphkit.components import Equations, Fields, FieldSpec, Formulation, Physics, Sum
 from sphkit.context import FormulationContext
-from sphkit.jit import njit_parallel, prange
+from sphkit.jit import njit
 
 #: The evolved field EDAC adds: its pressure's change since t = 0 (the EDAC pressure is ``p + p_offset``).
 P_OFFSET = "p_offset"
@@ -110,12 +110,18 @@ class Edac(Formulation):
 
     def fields(self, dim: int) -> Fields:
         return Fields(
-            reads=("x", "v", "m", "p", "kind", P_OFFSET),
-            writes=(RHO_SUM, rate("x"), rate("v"), rate("rho"), rate(P_OFFSET)),
+            reads=("x", "v", "m", "p", "kind", P_OFFSET, RHO_SUM),
             adds=(
                 FieldSpec(P_OFFSET, "scalar", evolved=True, description="EDAC pressure less the EOS's, p_edac - p [Pa]"),
                 FieldSpec(RHO_SUM, "scalar", description="summation density sum_j m_j W_ij [kg/m^dim]"),
             ),
+        )
+
+    def equations(self, dim: int) -> Equations:
+        # the fluid's density is not evolved (the summation's is its volume): density terms act on walls
+        sums = (Sum("dv", "vector", "v"), Sum("drho", "scalar", "rho"), Sum("dp", "scalar", P_OFFSET))
+        return Equations(
+            sums=sums, momentum="antisymmetric", continuity="antisymmetric", density_terms="walls", summation_density=RHO_SUM
         )
 
     def conserves_momentum(self, consistency_order: int | None) -> bool:
@@ -124,90 +130,53 @@ class Edac(Formulation):
     def conserves_energy(self, consistency_order: int | None) -> bool:
         return False
 
-    def compile(self, ctx: FormulationContext):
-        dim, both, separation, cut = ctx.dim, ctx.chain.pair_both, ctx.separation, ctx.cut
-        value, is_wall = ctx.kernel.value, ctx.is_wall
-        momentum_term, stress_term = ctx.momentum_term, ctx.stress_term
-        continuity_term, advection_term = ctx.continuity_term, ctx.advection_term
-        ox, ov, orho, om, op = (ctx.off(f) for f in ("x", "v", "rho", "m", "p"))
-        odp, osum, oadv = ctx.off(P_OFFSET), ctx.off(RHO_SUM), ctx.off("vstar")
+    def compile(self, ctx: FormulationContext) -> Physics:
+        dim, is_wall, gamma = ctx.dim, ctx.is_wall, ctx.momentum_gradient
+        ov, om, op = ctx.off("v"), ctx.off("m"), ctx.off("p")
+        odp, osum = ctx.off(P_OFFSET), ctx.off(RHO_SUM)
+        drho, dp = ctx.slot("drho"), ctx.slot("dp")
         c2 = float(ctx.c0) ** 2
         nu_per_h = float(self.params.alpha) * float(ctx.c0) / 8.0
         eta = float(self.params.eta)
 
-        @njit_parallel
-        def rates(P, R, offsets, indices, kd, h):
-            n = P.shape[0]
-            nu = nu_per_h * h
-            reg = eta * h * h
-            for i in prange(n):
-                s = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    _, _, _, r = separation(P, i, j)
-                    if r < cut * h:
-                        s += P[j, om] * value(r, h)
-                P[i, osum] = s
-            for i in prange(n):
-                rho_i, m_i = P[i, osum], P[i, om]
-                p_i = P[i, op] + P[i, odp]
-                vol_i = m_i / rho_i
-                q_i = p_i / (rho_i * rho_i)
-                ax = ay = az = 0.0
-                div = 0.0  # sum_j V_j v_ij . gamma_ij
-                mdiv = 0.0  # sum_j m_j v_ij . gamma_ij, the walls' continuity
-                lap = 0.0  # the damping term of eq. (10)
-                dens = 0.0  # the scheme's density terms
-                fx = fy = fz = -0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = indices[k]
-                    rx, ry, rz, r = separation(P, i, j)
-                    if r >= cut * h:
-                        continue
-                    w, gx, gy, gz, _, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
-                    cx, cy, cz = 0.5 * (gx - hx), 0.5 * (gy - hy), 0.5 * (gz - hz)
-                    rho_j, m_j = P[j, osum], P[j, om]
-                    p_j = P[j, op] + P[j, odp]
-                    vol_j = m_j / rho_j
-                    coef = m_j * (q_i + p_j / (rho_j * rho_j))
-                    vx, vy, vz = momentum_term(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz)
-                    sx, sy, sz = stress_term(i, j, P, m_j / (rho_i * rho_i), m_j / (rho_j * rho_j), cx, cy, cz)
-                    ax += vx + sx - coef * cx
-                    ay += vy + sy - coef * cy
-                    az += vz + sz - coef * cz
-                    du = (P[i, ov] - P[j, ov]) * cx
-                    rg = rx * cx
-                    if dim > 1:
-                        du += (P[i, ov + 1] - P[j, ov + 1]) * cy
-                        rg += ry * cy
-                    if dim > 2:
-                        du += (P[i, ov + 2] - P[j, ov + 2]) * cz
-                        rg += rz * cz
-                    div += vol_j * du
-                    mdiv += m_j * du
-                    eta_ij = 2.0 * nu * rho_i * rho_j / (rho_i + rho_j)
-                    lap += (vol_i * vol_i + vol_j * vol_j) / m_i * eta_ij * (p_i - p_j) * rg / (r * r + reg)
-                    dens += continuity_term(i, j, P, rx, ry, rz, r, h, w, cx, cy, cz)
-                    ex, ey, ez = advection_term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
-                    fx += ex
-                    fy += ey
-                    fz += ez
-                if is_wall(P, i):
-                    R[i, orho] = mdiv + dens
-                    R[i, odp] = 0.0
-                else:
-                    R[i, orho] = 0.0
-                    R[i, odp] = rho_i * c2 * div + lap
-                R[i, ov] = ax
-                R[i, ox] = P[i, oadv] + fx
-                if dim > 1:
-                    R[i, ov + 1] = ay
-                    R[i, ox + 1] = P[i, oadv + 1] + fy
-                if dim > 2:
-                    R[i, ov + 2] = az
-                    R[i, ox + 2] = P[i, oadv + 2] + fz
+        @njit(inline="always")
+        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+            cx, cy, cz, _ex, _ey, _ez = gamma(q)
+            rho_i, m_i = P[i, osum], P[i, om]
+            rho_j, m_j = P[j, osum], P[j, om]
+            p_i = P[i, op] + P[i, odp]
+            p_j = P[j, op] + P[j, odp]
+            vol_i = m_i / rho_i
+            vol_j = m_j / rho_j
+            coef = p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)
+            # v_ij . gamma_ij and r_ij . gamma_ij, the same seen from j
+            du = (P[i, ov] - P[j, ov]) * cx
+            rg = q.rx * cx
+            if dim > 1:
+                du += (P[i, ov + 1] - P[j, ov + 1]) * cy
+                rg += q.ry * cy
+            if dim > 2:
+                du += (P[i, ov + 2] - P[j, ov + 2]) * cz
+                rg += q.rz * cz
+            eta_ij = 2.0 * nu_per_h * q.h * rho_i * rho_j / (rho_i + rho_j)
+            damping = (vol_i * vol_i + vol_j * vol_j) * eta_ij * (p_i - p_j) * rg / (q.r * q.r + eta * q.h * q.h)
+            to_i = (-m_j * coef * cx, -m_j * coef * cy, -m_j * coef * cz, m_j * du, rho_i * c2 * vol_j * du + damping / m_i)
+            to_j = (m_i * coef * cx, m_i * coef * cy, m_i * coef * cz, m_i * du, rho_j * c2 * vol_i * du - damping / m_j)
+            return to_i + to_j
 
-        return rates
+        @njit(inline="always")
+        def stress_weights(P, i, j):  # type: ignore[no-untyped-def]
+            return P[j, om] / (P[i, osum] * P[i, osum]), P[j, om] / (P[j, osum] * P[j, osum])
+
+        @njit(inline="always")
+        def finish(P, i, s):  # type: ignore[no-untyped-def]
+            # walls: the continuity equation, their pressure the EOS's; fluid: eq. (10), rho frozen
+            if is_wall(P, i):
+                s[dp] = 0.0
+            else:
+                s[drho] = 0.0
+
+        return Physics(pair=pair, finish=finish, stress_weights=stress_weights)
 
 
 @hookimpl

@@ -29,6 +29,7 @@ def probe(
     corrections: Sequence[Component],
     rho0: float = 1000.0,
     box: float = 0.0,
+    loop: str = "pairs",
 ) -> RateProbe:
     """The rates of ``cloud`` with velocities ``v`` under the reference kernel and EOS, the
     formulation (a component or a registered name), ``viscosity`` (default none) and ``corrections``.
@@ -46,11 +47,11 @@ def probe(
         list(corrections),
     )
     if box <= 0.0:
-        return RateProbe(parts, cloud.x, v, cloud.rho, cloud.m, cloud.h, rho0=rho0)
+        return RateProbe(parts, cloud.x, v, cloud.rho, cloud.m, cloud.h, rho0=rho0, loop=loop)
     dim = cloud.x.shape[1]
     lo, hi = cloud.x.min(axis=0), cloud.x.max(axis=0)
     x = cloud.x + (0.5 * box - 0.5 * (lo + hi))
-    pr = RateProbe(parts, x, v, cloud.rho, cloud.m, cloud.h, rho0=rho0, periods=(box,) * dim + (0.0,) * (3 - dim))
+    pr = RateProbe(parts, x, v, cloud.rho, cloud.m, cloud.h, rho0=rho0, periods=(box,) * dim + (0.0,) * (3 - dim), loop=loop)
     # no pair may wrap round: the cloud's width and the support (twice, with room for the skin) fit the box
     support = pr.pipeline.chain.kernel.support_radius(cloud.h)
     if float(np.max(hi - lo)) + 2.5 * support > box:

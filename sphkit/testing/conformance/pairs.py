@@ -1,6 +1,7 @@
-"""Conformance check of pair terms seen from both ends: the built-in ``symmetric``
-formulation visits every pair once with the terms' two-sided forms; the same rates must
-come out of the gather loop over the one-sided terms (:mod:`sphkit.testing.gather`)."""
+"""Conformance check of pair terms seen from both ends: the framework's loop visits every
+pair once with the terms' two-sided forms; the same rates must come out of its gather
+loop over the one-sided terms (``RateProbe(..., loop="gather")``, :mod:`sphkit.formloop`),
+here with the built-in ``symmetric`` formulation."""
 
 from __future__ import annotations
 
@@ -11,7 +12,6 @@ import numpy as np
 from sphkit.components import Component, DensityTerm, PairViscosity, VelocityFilter
 from sphkit.testing.conformance._bench import probe
 from sphkit.testing.conformance._framework import Context, require
-from sphkit.testing.gather import GatherReference
 
 #: Largest difference between the pair-once and the gather rates, relative to the rates' size.
 PAIR_ONCE_TOL = 1e-11
@@ -62,7 +62,7 @@ def _body(ctx: Context, component: Component) -> Any:
         viscosity = component if isinstance(component, PairViscosity) else None
         corrections = [] if viscosity is not None else [component]
         once = probe(ctx, cloud, v, symmetric, viscosity, corrections)
-        gather = probe(ctx, cloud, v, GatherReference(symmetric), viscosity, corrections)
+        gather = probe(ctx, cloud, v, symmetric, viscosity, corrections, loop="gather")
         for field in ("x", "v", "rho"):
             a, b = once.rate(field), gather.rate(field)
             require(bool(np.all(np.isfinite(a))), f"the pair-once rate of {field} is not finite")
