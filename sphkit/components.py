@@ -34,14 +34,14 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol
 
 from pydantic import BaseModel, ConfigDict
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from sphkit.context import CompileContext, FormulationContext
+    from sphkit.context import CompileContext, FormulationContext, Pair
     from sphkit.integrate import System
     from sphkit.scene import SceneSetup, StateView
 
@@ -583,6 +583,42 @@ class Equations:
         return next((s for s in self.sums if s.rate_of == field), None)
 
 
+class PairBody(Protocol):
+    """``pair(P, i, j, q) -> to_i + to_j``: a formulation's contributions of one pair."""
+
+    def __call__(self, P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]: ...
+
+
+class ParticleFunction(Protocol):
+    """``prepare(P, i) -> None``: a per-particle step before the pairs."""
+
+    def __call__(self, P: np.ndarray, i: int) -> None: ...
+
+
+class FinishFunction(Protocol):
+    """``finish(P, i, s) -> None``: turn a particle's sums ``s`` into rates, in place."""
+
+    def __call__(self, P: np.ndarray, i: int, s: np.ndarray) -> None: ...
+
+
+class AdvectionFunction(Protocol):
+    """``advection(P, i) -> (ux, uy, uz)``: the velocity a particle moves with."""
+
+    def __call__(self, P: np.ndarray, i: int) -> tuple[float, float, float]: ...
+
+
+class StressWeights(Protocol):
+    """``stress_weights(P, i, j) -> (ci, cj)``: the weights of the viscous stress in ``dv_i/dt``."""
+
+    def __call__(self, P: np.ndarray, i: int, j: int) -> tuple[float, float]: ...
+
+
+class PairGradientFunction(Protocol):
+    """``gradient(q) -> (cx, cy, cz, ex, ey, ez)``: a declared pair gradient seen from ``i`` and from ``j``."""
+
+    def __call__(self, q: Pair) -> tuple[float, float, float, float, float, float]: ...
+
+
 @dataclass(frozen=True)
 class Physics:
     """A formulation's compiled physics: what it does per pair and per particle.
@@ -621,11 +657,11 @@ class Physics:
         ``stress_weights(P, j, i)``.
     """
 
-    pair: Callable[..., Any]
-    prepare: Callable[..., None] | None = None
-    finish: Callable[..., None] | None = None
-    advection: Callable[..., tuple[float, float, float]] | None = None
-    stress_weights: Callable[..., tuple[float, float]] | None = None
+    pair: PairBody
+    prepare: ParticleFunction | None = None
+    finish: FinishFunction | None = None
+    advection: AdvectionFunction | None = None
+    stress_weights: StressWeights | None = None
 
 
 class Formulation(Component):

@@ -7,13 +7,17 @@ assembly builds the layout and the kernel chain first, then calls the components
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from sphkit.chain import KernelChain
+from sphkit.components import Equations
 from sphkit.jit import njit
 from sphkit.kernel_eval import CompiledKernel
 from sphkit.state import Layout
+
+if TYPE_CHECKING:
+    from sphkit.components import PairGradientFunction
 
 
 @dataclass(frozen=True)
@@ -135,10 +139,10 @@ class FormulationContext(CompileContext):
         pairs); ``None`` otherwise.
     """
 
-    equations: Any = None
-    momentum_gradient: Any = None
-    stress_gradient: Any = None
-    continuity_gradient: Any = None
+    equations: Equations = field(default_factory=Equations)
+    momentum_gradient: PairGradientFunction | None = None
+    stress_gradient: PairGradientFunction | None = None
+    continuity_gradient: PairGradientFunction | None = None
     gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     has_walls: bool = False
     approach: tuple[int, int] | None = None

@@ -213,7 +213,7 @@ def formulation_loop(
     total = sa + (dim if has_adv else 0)
     # the elements the pair body returns (vector components beyond dim are not read):
     # (element of the returned tuple, element of the sums)
-    active = []
+    active: list[tuple[int, int]] = []
     t = 0
     for s in eq.sums:
         if not s.pairs:

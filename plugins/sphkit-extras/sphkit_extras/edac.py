@@ -107,6 +107,7 @@ class Edac(Formulation):
         "Clausen (2013), Phys. Rev. E 87, 013309, doi:10.1103/PhysRevE.87.013309"
     )
     Params = EdacParams
+    params: EdacParams
 
     def fields(self, dim: int) -> Fields:
         return Fields(
