@@ -49,16 +49,29 @@ below are well formed.
   ``consistency_order`` (0: constants, ``sum_j V_j K*_ij = 1``,
   ``sum_j V_j grad K*_ij = 0``; 1: also linear fields). Velocity filters: a
   uniform velocity is kept, momentum is kept and the velocity variance does not
-  grow.
+  grow. Density terms: at rest, on a density bump, the term's part of
+  ``drho/dt`` lowers the density variance (``sum V (rho - mean) drho/dt < 0``).
 - ``viscosity`` (:mod:`.viscosity`), pair (with ``symmetric``) or stress
   (``stress_divergence`` with the corrected kernel) models, in 2 and 3
-  dimensions: the viscous power ``sum m v.a <= 0`` and ``a = 0`` for the rigid
-  motions in ``vanishes_for``.
-- ``formulation`` (:mod:`.formulation`), with the plain, renormalised and
-  gradient-corrected kernel in 2 and 3 dimensions: the loop touches exactly
-  its declared fields; momentum and the energy balance are conserved to
-  round-off where declared (the measured residual is reported where not);
-  Galilean invariance; a uniform fluid at rest stays at rest.
+  dimensions: the viscous power ``sum m v.a <= 0`` on random velocities, on a
+  uniform compression (every pair approaching) and on an expansion (every pair
+  receding), strictly where the model acts, and a model that acts on the
+  expansion acts on the compression too (a switch reversed to receding pairs
+  fails); ``a = 0`` for the rigid motions in ``vanishes_for``.
+- ``formulation`` (:mod:`.formulation`, :mod:`.physics`), with the plain,
+  renormalised and gradient-corrected kernel in 2 and 3 dimensions: the loop
+  touches exactly its declared fields; momentum and the energy balance are
+  conserved to round-off where declared (the measured residual is reported where
+  not); Galilean invariance; a uniform fluid at rest stays at rest. The direction
+  of the physics: a linear pressure accelerates the fluid towards low pressure by
+  ``|grad p|/rho`` within a factor 2; a formulation whose ``dissipates()`` is true
+  has an energy rate ``<= 0`` on compressing, expanding and random clouds and
+  ``< 0`` on the compression; at rest, a density bump is never sharpened
+  (``sum m p/rho^2 drho/dt <= 0``); the scheme's pair viscosity, ``xsph`` and
+  ``density_diffusion`` change ``dv/dt``, ``dx/dt`` and ``drho/dt`` exactly by
+  their own pair sums with the declared gradients (in the first dimension);
+  still water on ``dynamic_boundary`` and ``generalised_wall`` walls under
+  ``gravity`` stays at rest (2D).
 - ``integrator`` (:mod:`.integrator`): the observed order on
   :mod:`sphkit.testing.ode` is ``order`` within 0.3, on the separable problem of
   :mod:`sphkit.testing.integrators` ``separable_order``; a step costs
@@ -98,6 +111,9 @@ Declarations the kit reads (class attributes with defaults on the base classes)
 ``conserves_momentum(order)``, ``conserves_energy(order)`` (formulations)
     Methods: what the formulation conserves with a kernel chain of the given
     consistency order.
+``dissipates()`` (formulations)
+    Method: whether the formulation's own rates remove energy (the sign of its
+    energy rate is then checked).
 
 The checks of one category run on reference components of the installed
 registry (the ``cubic_spline`` kernel, the ``tait`` EOS, the ``symmetric`` and

@@ -146,13 +146,16 @@ class Context:
         category, name, params = spec
         return self.reg().create(category, name, params)
 
-    def hypothesis(self, strategy: Any, body: Callable[[Any], None]) -> None:
-        """Run ``body`` on ``max_examples`` draws of ``strategy`` (one numba thread)."""
+    def hypothesis(self, strategy: Any, body: Callable[[Any], None], at_most: int | None = None) -> None:
+        """Run ``body`` on ``max_examples`` draws of ``strategy`` (one numba thread);
+        ``at_most`` caps the draws (checks whose cases differ little between draws, e.g. a
+        lattice in a random direction)."""
         from hypothesis import HealthCheck, given, settings
 
+        examples = self.max_examples if at_most is None else max(1, min(self.max_examples, at_most))
         run = settings(
             settings.default,
-            max_examples=self.max_examples,
+            max_examples=examples,
             deadline=None,
             suppress_health_check=list(HealthCheck),
         )(given(strategy)(body))

@@ -1,5 +1,6 @@
 """Conformance checks of corrections: consistency of kernel corrections on random
-clouds, and velocity filters that smooth without changing momentum."""
+clouds, velocity filters that smooth without changing momentum, and density terms that
+smooth the density (never sharpen it)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import Correction, KernelCorrection, VelocityFilter
+from sphkit.components import Correction, DensityTerm, KernelCorrection, VelocityFilter
 from sphkit.testing.conformance._bench import probe, sums_by_row
 from sphkit.testing.conformance._framework import Context, require
 
@@ -20,6 +21,8 @@ def correction_behaviour(ctx: Context, correction: Correction, example: int | No
         _kernel_correction_behaviour(ctx, correction, example)
     elif isinstance(correction, VelocityFilter):
         _filter_behaviour(ctx, correction, example)
+    elif isinstance(correction, DensityTerm):
+        _density_term_behaviour(ctx, correction, example)
 
 
 def _kernel_correction_behaviour(ctx: Context, correction: KernelCorrection, example: int | None) -> None:
@@ -123,5 +126,71 @@ def _filter_body(ctx: Context, flt: VelocityFilter, dim: int) -> Callable[[Any],
             return float(np.sum((a - a.mean(0)) ** 2))
 
         require(var(vstar) <= var(v) * (1 + 1e-12), f"the velocity variance grows: {var(v):.6g} -> {var(vstar):.6g}")
+
+    return body
+
+
+def _density_term_behaviour(ctx: Context, term: DensityTerm, example: int | None) -> None:
+    from hypothesis import strategies as st
+
+    from sphkit.testing.conformance.pairs import _applies
+    from sphkit.testing.strategies import cloud_specs
+
+    for dim in ctx.dims_for((2, 3)):
+        if not _applies(ctx, term, dim):
+            continue  # e.g. a term whose parameters fix the dimension (a gravity vector)
+        strategy = st.tuples(cloud_specs(dims=(dim,), kinds=("jittered", "uniform"), rho_noise=0.0), st.integers(0, 10_000))
+        ctx.rec.run(
+            "correction.density_smooths",
+            lambda strategy=strategy: ctx.hypothesis(strategy, _density_term_body(ctx, term)),
+            dim=dim,
+            example=example,
+        )
+
+
+def _density_term_body(ctx: Context, term: DensityTerm) -> Callable[[Any], None]:
+    """At rest (the ``symmetric`` formulation, the plain kernel), the term's part of
+    ``drho/dt`` (the rates with it less those without) on a density bump lowers the
+    density variance: ``sum_i V_i (rho_i - mean) drho_i/dt < 0``.
+
+    The part is taken as the change from a uniform density to the bump at fixed volumes
+    ``V = m / rho`` (the masses scaled with the density), which removes what the term does
+    to a uniform density: ``hydrostatic_density_diffusion`` takes out the hydrostatic
+    difference of its gravity parameter, a constant gradient that pushes at the cloud's
+    free edges whatever the bump."""
+
+    from sphkit.testing.strategies import Cloud
+
+    def body(args: Any) -> None:
+        spec, seed = args
+        cloud = spec.build()
+        rng = np.random.default_rng(seed)
+        volume = cloud.m / cloud.rho
+        lo, hi = cloud.x.min(axis=0), cloud.x.max(axis=0)
+        centre = lo + (hi - lo) * rng.uniform(0.3, 0.7, size=cloud.dim)
+        width = float(rng.uniform(0.15, 0.3))
+        base = 1010.0
+        bump = base * (1.0 + 0.02 * np.exp(-np.sum((cloud.x - centre) ** 2, axis=1) / (2.0 * width**2)))
+
+        def part(rho: np.ndarray) -> np.ndarray:
+            state = Cloud(cloud.x, rho * volume, rho, cloud.h, cloud.kind)
+            rest = np.zeros_like(cloud.x)
+            rates = [probe(ctx, state, rest, "symmetric", None, terms).rate("rho") for terms in ([term], [])]
+            require(bool(np.all(np.isfinite(rates[0]))), f"drho/dt with {term.name} is not finite")
+            return rates[0] - rates[1]
+
+        d = part(bump) - part(np.full(cloud.n, base))
+        dev = bump - float(np.sum(volume * bump) / np.sum(volume))
+        change = float(np.sum(volume * dev * d))
+        scale = float(np.sum(volume * np.abs(dev) * np.abs(d)))
+        require(
+            change < -1e-12 * scale,
+            f"the density term {term.name} is anti-diffusive: on a density bump at rest it raises the density variance, "
+            f"sum V (rho - mean) drho/dt = {change:+.3g} (scale {scale:.3g}); a density term must move mass from high "
+            "to low density"
+            if change > 1e-12 * scale
+            else f"the density term {term.name} does not smooth a density bump at rest: sum V (rho - mean) drho/dt = "
+            f"{change:.3g} (scale {scale:.3g})",
+        )
 
     return body

@@ -20,7 +20,14 @@ viscosity, and three kernel chains: the plain kernel, kernel renormalisation
   particle changes ``dv/dt`` and ``drho/dt`` by round-off only and ``dx/dt`` by
   that velocity;
 - ``formulation.rest``: a periodic lattice of uniform density (and uniform,
-  non-zero pressure) at rest stays at rest.
+  non-zero pressure) at rest stays at rest;
+- the direction of the physics (:mod:`.physics`): ``formulation.pressure_direction``
+  (a pressure gradient pushes towards low pressure, every chain),
+  ``formulation.dissipation_sign`` (a formulation declared dissipative removes energy,
+  on approaching pairs), ``formulation.density_smooths`` (no anti-diffusion at rest),
+  ``formulation.scheme_terms`` (the scheme's viscosity, velocity filter and density
+  term change the rates as each does alone; every chain, in the first dimension) and
+  ``formulation.walls_rest`` (still water on particle walls under gravity, 2D).
 
 Every check runs in the same periodic box (:data:`BOX`): the clouds lie in its middle,
 away from its sides, so no pair wraps round and their rates are those of a free cloud
@@ -38,6 +45,7 @@ import numpy as np
 from sphkit.assembly import SchemeParts
 from sphkit.components import Component, Formulation
 from sphkit.energy import balance_residual
+from sphkit.testing.conformance import physics
 from sphkit.testing.conformance._bench import probe
 from sphkit.testing.conformance._framework import BENCH_EOS, BENCH_KERNEL, Context, require
 from sphkit.testing.probe import RateProbe
@@ -53,11 +61,12 @@ CHAINS: tuple[tuple[str, tuple[str, ...], int | None], ...] = (
 #: Residuals below this (relative to the sum of the magnitudes of the terms) count as round-off.
 ROUND_OFF = 1e-10
 #: Side of the periodic box of every check (the clouds are about 1 wide, h at most 0.7).
-BOX = 8.0
+BOX = physics.BOX
 
 
 def formulation_behaviour(ctx: Context, formulation: Formulation, example: int | None) -> None:
-    for dim in ctx.dims_for((2, 3)):
+    dims = ctx.dims_for((2, 3))
+    for dim in dims:
         for label, names, order in CHAINS:
             chain = [ctx.reg().create("correction", n) for n in names]
             if order != 0:
@@ -80,6 +89,33 @@ def formulation_behaviour(ctx: Context, formulation: Formulation, example: int |
                 dim=dim,
                 example=example,
             )
+            ctx.rec.run(
+                f"formulation.pressure_direction [{label}]",
+                lambda dim=dim, chain=chain: physics.pressure_direction(ctx, formulation, dim, chain),
+                dim=dim,
+                example=example,
+            )
+            if dim == dims[0]:  # the framework's wiring, in the first dimension only (a pipeline per chain)
+                ctx.rec.run(
+                    f"formulation.scheme_terms [{label}]",
+                    lambda dim=dim, chain=chain, order=order: physics.scheme_terms(ctx, formulation, dim, chain, order),
+                    dim=dim,
+                    example=example,
+                )
+        if formulation.dissipates():
+            ctx.rec.run(
+                "formulation.dissipation_sign",
+                lambda dim=dim: physics.dissipation_sign(ctx, formulation, dim),
+                dim=dim,
+                example=example,
+            )
+        ctx.rec.run(
+            "formulation.density_smooths",
+            lambda dim=dim: physics.density_smooths(ctx, formulation, dim),
+            dim=dim,
+            example=example,
+        )
+    physics.walls_behaviour(ctx, formulation, example)
 
 
 def _over_clouds(ctx: Context, f: Formulation, dim: int, chain: list[Component], order: int | None, check: Any) -> str | None:

@@ -1,5 +1,6 @@
-"""Conformance checks of viscosity models: dissipation, and no force for the rigid
-motions a model declares."""
+"""Conformance checks of viscosity models: dissipation (on random velocities, on a
+uniform compression whose pairs all approach and on an expansion whose pairs all recede),
+and no force for the rigid motions a model declares."""
 
 from __future__ import annotations
 
@@ -70,9 +71,7 @@ def _viscosity_check(ctx: Context, visc: Viscosity, dim: int, what: str) -> None
         a, _ = _viscous_acceleration(ctx, visc, cloud, v)
         require(bool(np.all(np.isfinite(a))), "the viscous acceleration is not finite")
         if what == "dissipation":
-            power = float(np.sum(cloud.m * np.einsum("ij,ij->i", v, a)))
-            scale = float(np.sum(cloud.m * np.linalg.norm(v, axis=1) * np.linalg.norm(a, axis=1)))
-            require(power <= 1e-12 * scale, f"the viscous power sum m v.a = {power:.6g} > 0 (scale {scale:.3g})")
+            _dissipation(ctx, visc, cloud, v, a)
             return
         u = rng.normal(size=dim)
         omega = rng.normal(size=3) if what == "rotation" else np.zeros(3)
@@ -97,3 +96,51 @@ def _viscosity_check(ctx: Context, visc: Viscosity, dim: int, what: str) -> None
     kinds = ("jittered", "uniform")
     strategy = st.tuples(cloud_specs(dims=(dim,), kinds=kinds, rho_noise=0.0), st.integers(0, 10_000))
     ctx.hypothesis(strategy, body)
+
+
+#: A viscous acceleration below this fraction of that of a random field of the same speed
+#: is none (the model does not act on the flow).
+ACTS_TOL = 1e-9
+
+
+def _dissipation(ctx: Context, visc: Viscosity, cloud: Any, v: np.ndarray, a: np.ndarray) -> None:
+    """The viscous power ``sum m v.a <= 0`` on a random velocity field (``v``, ``a``), on a
+    uniform compression (``v = -s (x - x_c)``: every pair approaching) and on a uniform
+    expansion (every pair receding); where the model acts on the compression it removes
+    energy there strictly, and a model that acts on the receding pairs of the expansion
+    must act on the approaching pairs of the compression (Monaghan's switch reversed
+    removes energy from expansions only)."""
+
+    def power(v: np.ndarray, a: np.ndarray) -> tuple[float, float]:
+        p = float(np.sum(cloud.m * np.einsum("ij,ij->i", v, a)))
+        return p, float(np.sum(cloud.m * np.linalg.norm(v, axis=1) * np.linalg.norm(a, axis=1)))
+
+    p, scale = power(v, a)
+    require(p <= 1e-12 * scale, f"the viscous power sum m v.a = {p:.6g} > 0 on a random velocity field (scale {scale:.3g})")
+    speed = float(np.sqrt(np.mean(np.sum(v**2, axis=1))))
+    # an acceleration this small for a field of the random field's speed is no acceleration
+    floor = ACTS_TOL * float(np.abs(a).max())
+    centre = 0.5 * (cloud.x.min(axis=0) + cloud.x.max(axis=0))
+    radial = cloud.x - centre
+    radial *= speed / float(np.sqrt(np.mean(np.sum(radial**2, axis=1))))
+    out = {}
+    for what, u in (("compression (every pair approaching)", -radial), ("expansion (every pair receding)", radial)):
+        au, _ = _viscous_acceleration(ctx, visc, cloud, u)
+        require(bool(np.all(np.isfinite(au))), f"the viscous acceleration of a uniform {what} is not finite")
+        pu, su = power(u, au)
+        acts = float(np.abs(au).max()) > floor  # (a Newtonian stress has none on a 3D compression)
+        if acts:
+            require(pu <= 1e-12 * su, f"the viscous power sum m v.a = {pu:.6g} > 0 on a uniform {what} (scale {su:.3g})")
+            require(
+                pu < -1e-12 * su,
+                f"the viscosity acts on a uniform {what} (max |a| = {np.abs(au).max():.3g}) but removes no energy "
+                f"(sum m v.a = {pu:.3g}, scale {su:.3g})",
+            )
+        out[what] = (acts, pu)
+    (c_acts, c_power), (e_acts, e_power) = out.values()
+    require(
+        c_acts or not e_acts,
+        f"the viscosity acts on the receding pairs of a uniform expansion (sum m v.a = {e_power:.3g}) but not on the "
+        f"approaching pairs of a compression (sum m v.a = {c_power:.3g}): is it applied to receding pairs instead "
+        "of approaching ones? (Monaghan's Pi_ij acts where v_ij . r_ij < 0)",
+    )
