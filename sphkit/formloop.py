@@ -233,8 +233,11 @@ def formulation_loop(
             src.append(k + a)
             dst.append(col + a)
     # an evolved field of the formulation's own without a sum does not change (a label)
-    constant = np.array([ctx.off(name) + a for name in unchanged for a in range(ctx.layout[name].width)], dtype=np.int64)
-    n_constant = len(constant)
+    # (tuples, not arrays: a captured array makes the loop's cache key unfingerprintable, and
+    # the loop would compile afresh in every process; (0,) stands in for none)
+    constant_list = [ctx.off(name) + a for name in unchanged for a in range(ctx.layout[name].width)]
+    n_constant = len(constant_list)
+    constant = tuple(constant_list) if constant_list else (0,)
     src_t, dst_t = tuple(src), tuple(dst)
     n_rates = len(src_t)
     ox, orho = ctx.off("x"), ctx.off("rho")

@@ -128,3 +128,74 @@ def test_a_data_file_that_cannot_be_unpickled_is_a_miss(tmp_path):
     assert f.load(("c", 0)) is None
     f.save(("a", 0), "code of a")  # compiled again: the entry is healed
     assert f.load(("a", 0)) == "code of a"
+
+
+# -- every loop of a built-in scheme can be cached -------------------------------------------
+
+
+def _dispatchers(obj, found=None, seen=None):
+    """The numba dispatchers reachable from ``obj`` through closures, ThreadedLoops and tuples."""
+    from numba.core.registry import CPUDispatcher
+
+    from sphkit.jit import ThreadedLoop
+
+    found = {} if found is None else found
+    seen = set() if seen is None else seen
+    if id(obj) in seen:
+        return found
+    seen.add(id(obj))
+    if isinstance(obj, CPUDispatcher):
+        found[id(obj)] = obj
+        obj = obj.py_func
+    if isinstance(obj, ThreadedLoop):
+        for d in (obj.parallel, obj.serial):
+            _dispatchers(d, found, seen)
+        return found
+    if isinstance(obj, tuple):
+        for item in obj:
+            _dispatchers(item, found, seen)
+        return found
+    for cell in getattr(obj, "__closure__", None) or ():
+        try:
+            _dispatchers(cell.cell_contents, found, seen)
+        except ValueError:
+            pass
+    return found
+
+
+SCHEMES = {
+    "standard, XSPH fused, density diffusion": ("symmetric", ("monaghan_artificial", {"alpha": 0.1}), ("xsph", "density_diffusion")),
+    "corrected, eq. 15": ("stress_divergence", ("newtonian", {"mu": 1.0}), ("kernel_renormalisation", "gradient_correction")),
+    "transport velocity": ("transport_velocity", ("morris_laminar", {"mu": 1.0}), ()),
+    "riemann": ("riemann", ("none", {}), ()),
+}
+
+
+def test_every_compiled_loop_of_the_built_in_schemes_has_a_disk_cache():
+    """A loop whose closure holds something the cache key cannot fingerprint (an array) is
+    compiled afresh in every process: 2.2 s of a 1.4 s drop run at nx 40 (issue 27's
+    throughput regression). Every dispatcher of every stage of these schemes is cached."""
+    import pytest
+
+    from sphkit.assembly import SchemeParts, assemble
+    from sphkit.jit import StableCache
+    from sphkit.registry import build_registry
+
+    if os.environ.get("SPHKIT_NO_JIT_CACHE", "") in ("1", "true", "yes"):
+        pytest.skip("the disk cache is switched off (SPHKIT_NO_JIT_CACHE)")
+    reg = build_registry()
+    uncached = []
+    for label, (formulation, (visc, vparams), corrections) in SCHEMES.items():
+        parts = SchemeParts(
+            reg.create("kernel", "cubic_spline"),
+            reg.create("eos", "tait", {"c0": 10.0}),
+            reg.create("formulation", formulation),
+            reg.create("viscosity", visc, vparams),
+            [reg.create("correction", c) for c in corrections],
+        )
+        pipeline = assemble(parts, 2, 1000.0, (0.0, 0.0, 0.0), walls=False, approach=True)
+        for stage in pipeline.stages:
+            for d in _dispatchers(stage.run).values():
+                if not isinstance(d._cache, StableCache):
+                    uncached.append(f"{label}: {stage.name}: {d.py_func.__qualname__}")
+    assert not uncached, "\n".join(uncached)
