@@ -10,16 +10,18 @@ gradient unless a component reads ``gradv``, no filter pass unless a component
 reads neighbours' ``vstar`` (otherwise the filter is summed inside the
 formulation's loop), no body-force stage when there is no body force.
 
-Rate evaluation order::
+The reads and writes of every stage are the declarations of its components
+(:meth:`sphkit.components.Component.fields`), and the order of the stages follows from
+them (:mod:`sphkit.stageorder`: a stage runs after those whose results it reads; a body
+force adds to the rate the formulation sets; a wall treatment overrides the walls' values
+last). For the built-in components it comes out as::
 
     eos → wall state (a boundary that sets it) → kernel-correction pre-passes → velocity filter → velocity gradient
         → viscous stress → summation density (a formulation that asks for it)
         → formulation (its pair physics with the scheme's pair terms, in a loop built by
           :mod:`sphkit.formloop`) → body forces → wall forces → fixed wall particles
 
-The reads and writes of every stage are the declarations of its components
-(:meth:`sphkit.components.Component.fields`), so ``sphkit study explain`` shows
-exactly what each stage touches.
+and ``sphkit study explain`` shows what each stage touches and which stages it waits for.
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ from sphkit.context import CompileContext, FormulationContext
 from sphkit.errors import ConfigError, Problem
 from sphkit.geometry import make_separation
 from sphkit.kernel_eval import CompiledKernel, as_compiled
+from sphkit.stageorder import order_stages
 from sphkit.stages import Buffers, PostStep, Stage
 from sphkit.state import Layout
 from sphkit.formloop import SchemeTerms, gradient_of
@@ -101,6 +104,11 @@ class Pipeline:
     boundary: Boundary | None = None
     #: The formulation's ``init(P)`` for the initial state, if it has one.
     initialise: Any = None
+    #: The stage of the equation of state (``p`` and ``c`` from ``rho``; only ``c`` and the
+    #: walls' ``p`` when the formulation evolves ``p``), run again before every output.
+    eos_stage: Stage | None = None
+    #: ``p`` and ``c`` of every particle from ``rho``: the initial state.
+    initial_eos: Any = None
 
     def evaluate(self, buffers: Buffers) -> None:
         for stage in self.stages:
@@ -110,7 +118,14 @@ class Pipeline:
         lines = []
         for k, s in enumerate(self.stages, 1):
             lines.append(f"  {k}. {s.name} [{s.provider}] loop over {s.loop}")
-            lines.append(f"       reads {', '.join(s.reads) or '-'}; writes {', '.join(s.writes) or '-'}")
+            writes = ", ".join(s.writes) or "-"
+            if s.scope == "walls":
+                writes += " (wall particles)"
+            if s.adds_to:
+                writes += f"; adds to {', '.join(s.adds_to)}"
+            lines.append(f"       reads {', '.join(s.reads) or '-'}; writes {writes}")
+            if s.after:
+                lines.append("       after " + ", ".join(f"{k} ({', '.join(f)})" for k, f in s.after))
             if s.note:
                 lines.append(f"       {s.note}")
         for post in self.post_steps:
@@ -269,7 +284,9 @@ def _assemble(
     )
     needs_gradv = any("gradv" in d.reads for d in declared.values())
 
-    layout = Layout.standard(dim)
+    # a formulation with a sum that is the rate of p evolves the pressure itself (EDAC)
+    evolved_pressure = any(s.rate_of == "p" for s in parts.formulation.equations(dim).sums)
+    layout = Layout.standard(dim, evolved_pressure)
     for c in members:
         for spec in declared[id(c)].adds:
             _add_field(layout, spec, dim, c)
@@ -318,113 +335,147 @@ def _assemble(
     )
     terms = _scheme_terms(visc, kinds.density, fused, base, wall_particles, layout, dim, equations)
 
-    def show(fields: Fields) -> tuple[tuple[str, ...], tuple[str, ...]]:
-        return _visible(fields.reads, layout, bool(kinds.kernel)), _visible(fields.writes, layout, bool(kinds.kernel))
-
-    stages: list[Stage] = []
-    skipped: list[tuple[str, str]] = []
-
-    stages.append(core.eos_stage(parts.eos, ctx, *show(declared[id(parts.eos)])))
-    if isinstance(kinds.boundary, ParticleBoundary):
-        wall_state = core.wall_state_stage(kinds.boundary, parts.eos, ctx, gravity, *show(declared[id(kinds.boundary)]))
-        if wall_state is not None:
-            stages.append(wall_state)
-
-    # corrections that are per-particle linear maps share one pass, with the velocity gradient
-    fused_gradv = False
-    if kinds.kernel and chain.from_moments is not None:
-        fused_gradv = needs_gradv
-        fields = _union(declared[id(c)] for c in kinds.kernel)
-        if fused_gradv:
-            fields |= Fields(reads=("v",), writes=("gradv",))
-        stages.append(core.moment_pass_stage(kinds.kernel, ctx, fused_gradv, *show(fields)))
-    elif kinds.kernel:
-        fields = _union(declared[id(c)] for c in kinds.kernel)
-        stages.append(core.prepass_stage(kinds.kernel, chain, *show(fields)))
-    else:
-        skipped.append(("kernel-correction pre-pass", "no kernel correction in the scheme: plain kernel"))
-
-    filter_label = " + ".join(f.name for f in kinds.filters)
-    if filter_pass:
-        fields = _union(declared[id(f)] for f in kinds.filters) | Fields(writes=("vstar",))
-        stages.append(core.filter_stage(kinds.filters, ctx, *show(fields)))
-    elif kinds.filters:
-        skipped.append(("velocity filter pass", f"{filter_label} summed in the formulation loop (nothing reads neighbours' v*)"))
-    else:
-        skipped.append(("velocity filter", "no velocity filter (e.g. xsph): particles move with v"))
-
-    if needs_gradv and not fused_gradv:
-        stages.append(core.gradient_stage(ctx, *show(Fields(reads=("x", "v", "rho", "m", "kd"), writes=("gradv",)))))
-    elif not needs_gradv:
-        skipped.append(("velocity gradient", "no component reads gradv"))
-
-    if isinstance(visc, StressViscosity):
-        stages.append(core.stress_stage(visc, ctx, *show(declared[id(visc)])))
-    elif isinstance(visc, PairViscosity):
-        skipped.append(("viscous stress", f"{visc.name} acts as a pair term inside the formulation"))
-    else:
-        skipped.append(("viscosity", f"viscosity {visc.name!r}: inviscid"))
-
-    if equations.summation_density is not None:
-        fields = Fields(reads=("x", "m"), writes=(equations.summation_density,))
-        stages.append(core.summation_density_stage(ctx, equations.summation_density, parts.formulation.name, *show(fields)))
-
-    # the formulation's loop reads what its own terms read, and writes the rates of its sums
-    in_loop: list[Component] = [parts.formulation, *kinds.density, *fused]
-    loop_fields = _union(declared[id(c)] for c in in_loop)
-    if isinstance(visc, PairViscosity):
-        loop_fields |= declared[id(visc)]
-    rates_written = (rate("x"), *(rate(s.rate_of) for s in equations.sums if s.rate_of is not None and s.rate_of != "x"))
-    own_writes = tuple(w for w in declared[id(parts.formulation)].writes if not w.endswith("/dt"))
-    loop_fields = Fields(reads=loop_fields.reads, writes=(*rates_written, *own_writes))
-    if isinstance(visc, StressViscosity):
-        loop_fields |= Fields(reads=("tau",))
-    loop_fields |= Fields(reads=("vstar",))  # the advection velocity (v itself without a filter pass)
-    loop_fields |= Fields(reads=("kd",))
-    stages.append(
-        core.formulation_stage(parts.formulation, ctx, terms, *show(loop_fields), note="; ".join(_loop_notes(terms, equations, fused)), mode=loop)
-    )
-    if not kinds.density:
-        skipped.append(("density diffusion", "no density term in the scheme"))
-
-    if np.any(gravity != 0.0):
-        names = " + ".join(f.name for f in parts.body_forces)
-        stages.append(core.body_force_stage(gravity, ctx, names, *show(Fields(reads=("kind",), writes=(rate("v"),)))))
-    else:
-        skipped.append(("body forces", "none declared, or they sum to zero"))
-
-    post_steps: list[PostStep] = []
-    boundary = kinds.boundary
-    if isinstance(boundary, ForceBoundary):
-        fields = declared[id(boundary)] | Fields(reads=("x", "m"), writes=(rate("v"),))
-        stages.append(core.marker_force_stage(boundary, ctx, *show(fields)))
-    if isinstance(boundary, ParticleBoundary):
-        from_fluid = any(s.provider == boundary.name and s.name.startswith("wall state") for s in stages)
-        stages.append(
-            core.fixed_walls_stage(
-                ctx, boundary.name,
-                *show(Fields(reads=("kind",), writes=(rate("x"), rate("v"), *((rate("rho"),) if from_fluid else ())))),
-                from_fluid,
-            )
-        )
-    if boundary is not None:
-        fix = boundary.post_step(base)
-        if fix is not None:
-            post_steps.append(
-                core.post_step(f"{boundary.name}: wall-particle correction", 1, as_compiled(fix), *show(boundary.post_step_fields(dim)))
-            )
-    else:
-        skipped.append(("walls", "the scene has no walls" if not walls else "no boundary treatment"))
-    fix = parts.formulation.post_step(base)
-    if fix is not None:
-        post_steps.append(
-            core.post_step(f"{parts.formulation.name}: after the step", 1, as_compiled(fix), *show(parts.formulation.post_step_fields(dim)))
-        )
+    proposal = _Proposal(parts, kinds, declared, ctx, layout, gravity)
+    proposal.state()
+    proposal.corrections(filter_pass, needs_gradv)
+    proposal.viscosity()
+    proposal.formulation(terms, equations, fused, loop)
+    proposal.forces(walls)
+    stages = order_stages(proposal.stages, layout.resolve)
+    post_steps = proposal.post_steps(base)
     init = parts.formulation.initialise(base)
-    for sc in kinds.state:
-        post_steps.append(core.state_correction(sc, ctx, *show(declared[id(sc)])))
     initialise = as_compiled(init) if init is not None else None
-    return Pipeline(layout, chain, stages, skipped, ctx, post_steps, boundary, initialise)
+    eos_stage = next(s for s in stages if s.provider == parts.eos.name and s.name.startswith("equation of state"))
+    return Pipeline(
+        layout, chain, stages, proposal.skipped, ctx, post_steps, kinds.boundary, initialise,
+        eos_stage=eos_stage, initial_eos=core.eos_loop(parts.eos, ctx),
+    )
+
+
+class _Proposal:
+    """The stages a variant needs, each with the fields its components declare, and what
+    is left out and why; :func:`sphkit.stageorder.order_stages` then orders them."""
+
+    def __init__(
+        self, parts: SchemeParts, kinds: _Kinds, declared: dict[int, Fields], ctx: FormulationContext, layout: Layout, gravity: np.ndarray
+    ) -> None:
+        self.parts, self.kinds, self.declared, self.ctx, self.layout, self.gravity = parts, kinds, declared, ctx, layout, gravity
+        self.stages: list[Stage] = []
+        self.skipped: list[tuple[str, str]] = []
+
+    def show(self, fields: Fields) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        corrected = bool(self.kinds.kernel)
+        return _visible(fields.reads, self.layout, corrected), _visible(fields.writes, self.layout, corrected)
+
+    def of(self, component: Component) -> Fields:
+        return self.declared[id(component)]
+
+    def state(self) -> None:
+        """The equation of state, and the wall particles' state from the fluid."""
+        eos, boundary = self.parts.eos, self.kinds.boundary
+        evolved_pressure = self.layout["p"].evolved
+        self.stages.append(core.eos_stage(eos, self.ctx, *self.show(self.of(eos)), evolved_pressure=evolved_pressure))
+        if isinstance(boundary, ParticleBoundary):
+            wall_state = core.wall_state_stage(boundary, eos, self.ctx, self.gravity, *self.show(self.of(boundary)))
+            if wall_state is not None:
+                self.stages.append(wall_state)
+
+    def corrections(self, filter_pass: bool, needs_gradv: bool) -> None:
+        """Kernel corrections (one moment pass with the velocity gradient when they are
+        per-particle linear maps), the velocity-filter pass, the velocity gradient."""
+        kinds, ctx = self.kinds, self.ctx
+        fused_gradv = False
+        if kinds.kernel and ctx.chain.from_moments is not None:
+            fused_gradv = needs_gradv
+            fields = _union(self.of(c) for c in kinds.kernel)
+            if fused_gradv:
+                fields |= Fields(reads=("v",), writes=("gradv",))
+            self.stages.append(core.moment_pass_stage(kinds.kernel, ctx, fused_gradv, *self.show(fields)))
+        elif kinds.kernel:
+            fields = _union(self.of(c) for c in kinds.kernel)
+            self.stages.append(core.prepass_stage(kinds.kernel, ctx.chain, *self.show(fields)))
+        else:
+            self.skipped.append(("kernel-correction pre-pass", "no kernel correction in the scheme: plain kernel"))
+
+        filter_label = " + ".join(f.name for f in kinds.filters)
+        if filter_pass:
+            fields = _union(self.of(f) for f in kinds.filters) | Fields(writes=("vstar",))
+            self.stages.append(core.filter_stage(kinds.filters, ctx, *self.show(fields)))
+        elif kinds.filters:
+            self.skipped.append(("velocity filter pass", f"{filter_label} summed in the formulation loop (nothing reads neighbours' v*)"))
+        else:
+            self.skipped.append(("velocity filter", "no velocity filter (e.g. xsph): particles move with v"))
+
+        if needs_gradv and not fused_gradv:
+            fields = Fields(reads=("x", "v", "rho", "m", "kd"), writes=("gradv",))
+            self.stages.append(core.gradient_stage(ctx, *self.show(fields)))
+        elif not needs_gradv:
+            self.skipped.append(("velocity gradient", "no component reads gradv"))
+
+    def viscosity(self) -> None:
+        visc = self.parts.viscosity
+        if isinstance(visc, StressViscosity):
+            self.stages.append(core.stress_stage(visc, self.ctx, *self.show(self.of(visc))))
+        elif isinstance(visc, PairViscosity):
+            self.skipped.append(("viscous stress", f"{visc.name} acts as a pair term inside the formulation"))
+        else:
+            self.skipped.append(("viscosity", f"viscosity {visc.name!r}: inviscid"))
+
+    def formulation(self, terms: SchemeTerms, equations: Equations, fused: Sequence[VelocityFilter], loop: str) -> None:
+        """The summation density when the formulation asks for it, and the formulation's loop
+        with the scheme's pair terms: it reads what its terms read and writes the rates of its sums."""
+        formulation, visc, kinds = self.parts.formulation, self.parts.viscosity, self.kinds
+        if equations.summation_density is not None:
+            fields = Fields(reads=("x", "m"), writes=(equations.summation_density,))
+            self.stages.append(core.summation_density_stage(self.ctx, equations.summation_density, formulation.name, *self.show(fields)))
+        in_loop: list[Component] = [formulation, *kinds.density, *fused]
+        loop_fields = _union(self.of(c) for c in in_loop)
+        if isinstance(visc, PairViscosity):
+            loop_fields |= self.of(visc)
+        rates_written = (rate("x"), *(rate(s.rate_of) for s in equations.sums if s.rate_of is not None and s.rate_of != "x"))
+        own_writes = tuple(w for w in self.of(formulation).writes if not w.endswith("/dt"))
+        loop_fields = Fields(reads=loop_fields.reads, writes=(*rates_written, *own_writes))
+        if isinstance(visc, StressViscosity):
+            loop_fields |= Fields(reads=("tau",))
+        loop_fields |= Fields(reads=("vstar", "kd"))  # the advection velocity (v itself without a filter pass)
+        note = "; ".join(_loop_notes(terms, equations, fused))
+        self.stages.append(core.formulation_stage(formulation, self.ctx, terms, *self.show(loop_fields), note=note, mode=loop))
+        if not kinds.density:
+            self.skipped.append(("density diffusion", "no density term in the scheme"))
+
+    def forces(self, walls: bool) -> None:
+        """Body forces, a force boundary's wall forces, and wall particles kept in place."""
+        parts, boundary, ctx = self.parts, self.kinds.boundary, self.ctx
+        if np.any(self.gravity != 0.0):
+            names = " + ".join(f.name for f in parts.body_forces)
+            self.stages.append(core.body_force_stage(self.gravity, ctx, names, *self.show(Fields(reads=("kind",), writes=(rate("v"),)))))
+        else:
+            self.skipped.append(("body forces", "none declared, or they sum to zero"))
+        if isinstance(boundary, ForceBoundary):
+            fields = self.of(boundary) | Fields(reads=("x", "m"), writes=(rate("v"),))
+            self.stages.append(core.marker_force_stage(boundary, ctx, *self.show(fields)))
+        if isinstance(boundary, ParticleBoundary):
+            from_fluid = any(s.provider == boundary.name and s.name.startswith("wall state") for s in self.stages)
+            writes = (rate("x"), rate("v"), *((rate("rho"),) if from_fluid else ()))
+            self.stages.append(core.fixed_walls_stage(ctx, boundary.name, *self.show(Fields(reads=("kind",), writes=writes)), from_fluid))
+        if boundary is None:
+            self.skipped.append(("walls", "the scene has no walls" if not walls else "no boundary treatment"))
+
+    def post_steps(self, base: CompileContext) -> list[PostStep]:
+        """What runs after a step: the boundary's wall-particle correction, the formulation's
+        own, the state corrections, in that order."""
+        parts, boundary, dim = self.parts, self.kinds.boundary, self.ctx.dim
+        out: list[PostStep] = []
+        if boundary is not None:
+            fix = boundary.post_step(base)
+            if fix is not None:
+                out.append(core.post_step(f"{boundary.name}: wall-particle correction", 1, as_compiled(fix), *self.show(boundary.post_step_fields(dim))))
+        fix = parts.formulation.post_step(base)
+        if fix is not None:
+            out.append(core.post_step(f"{parts.formulation.name}: after the step", 1, as_compiled(fix), *self.show(parts.formulation.post_step_fields(dim))))
+        for sc in self.kinds.state:
+            out.append(core.state_correction(sc, self.ctx, *self.show(self.of(sc))))
+        return out
 
 
 def _equations(formulation: Formulation, dim: int, layout: Layout) -> Equations:

@@ -271,6 +271,8 @@ class Simulation:
         perm = spatial_order(np.ascontiguousarray(P[:, : self.dim]), radius, box)
         self.P[:] = P[perm]
         self.ids = self.ids[perm]
+        if lay["p"].evolved:  # the formulation evolves p: it starts at the EOS's of the initial rho
+            self.pipeline.initial_eos(self.P)
         self.system = System(P, lay.n_evolved, self.dim, self._evaluate)
         self.stepper = integrator.make_stepper(self.system)
         self.integrator = integrator
@@ -338,8 +340,10 @@ class Simulation:
             self.system.state_changed()
 
     def refresh_pressure(self) -> None:
-        """Recompute pressure and sound speed from the current density (EOS stage only)."""
-        eos_stage = self.pipeline.stages[0]
+        """Recompute pressure and sound speed from the current density (the EOS stage only;
+        only ``c`` and the walls' ``p`` when the formulation evolves ``p``)."""
+        eos_stage = self.pipeline.eos_stage
+        assert eos_stage is not None
         eos_stage.run(Buffers(self.P, self.system.R, np.zeros(1, np.int64), np.zeros(0, np.int32), self.kd, self.h, self.fallbacks))
 
     # -- observation ------------------------------------------------------------------

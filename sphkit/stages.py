@@ -72,6 +72,14 @@ class Stage:
     writes: Names
     run: Callable[[Buffers], None]
     note: str = ""
+    #: ``"walls"``: its writes override the wall particles' values only (after every stage
+    #: that sets or adds to those fields for all particles); ``"all"``: every particle.
+    scope: str = "all"
+    #: Fields it adds to (after the stage that sets them), e.g. a body force to ``dv/dt``.
+    adds_to: Names = ()
+    #: Set by the ordering (:func:`sphkit.stageorder.order_stages`): the earlier stages
+    #: this one waits for, by their 1-based place in the pipeline, with the fields why.
+    after: tuple[tuple[int, Names], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -95,19 +103,34 @@ def eos_state(eos: EquationOfState, rho0: float) -> Any:
     return as_compiled(combined) if combined is not None else _state_of(*eos.functions(rho0))
 
 
-def eos_stage(eos: EquationOfState, ctx: CompileContext, reads: Names, writes: Names) -> Stage:
+def eos_loop(eos: EquationOfState, ctx: CompileContext, pressure_of_walls_only: bool = False) -> Any:
+    """The compiled ``loop(P)`` setting ``p`` and ``c`` from ``rho``; with
+    ``pressure_of_walls_only`` (the formulation evolves the fluid's ``p``) ``c`` everywhere
+    and ``p`` of the wall particles only."""
     state = eos_state(eos, ctx.rho0)
     orho, op, oc = ctx.off("rho"), ctx.off("p"), ctx.off("c")
+    is_wall = ctx.is_wall
+    walls_only = bool(pressure_of_walls_only)
 
     @njit_particles
-    def eos_loop(P: np.ndarray) -> None:
+    def loop(P: np.ndarray) -> None:
         for i in prange(P.shape[0]):
-            P[i, op], P[i, oc] = state(P[i, orho])
+            p, c = state(P[i, orho])
+            P[i, oc] = c
+            if not walls_only or is_wall(P, i):
+                P[i, op] = p
+
+    return loop
+
+
+def eos_stage(eos: EquationOfState, ctx: CompileContext, reads: Names, writes: Names, evolved_pressure: bool = False) -> Stage:
+    loop = eos_loop(eos, ctx, evolved_pressure)
 
     def run(b: Buffers) -> None:
-        eos_loop(b.P)
+        loop(b.P)
 
-    return Stage(f"equation of state {eos.name}", eos.name, "particles", reads, writes, run)
+    note = "p of the wall particles only: the formulation evolves the fluid's" if evolved_pressure else ""
+    return Stage(f"equation of state {eos.name}", eos.name, "particles", reads, writes, run, note=note)
 
 
 def _state_of(pressure: Any, sound_speed: Any) -> Any:
@@ -135,7 +158,7 @@ def wall_state_stage(
 
     return Stage(
         f"wall state {boundary.name}", boundary.name, "pairs", reads, writes, run,
-        note="wall particles from their fluid neighbours, before every other stage",
+        note="wall particles from their fluid neighbours", scope="walls",
     )
 
 
@@ -318,7 +341,7 @@ def summation_density_stage(ctx: CompileContext, field: str, provider: str, read
     return Stage(f"summation density into {field}", provider, "pairs", reads, writes, run, note="sum_j m_j W_ij, plain kernel")
 
 
-def body_force_stage(g: np.ndarray, ctx: CompileContext, names: str, reads: Names, writes: Names) -> Stage:
+def body_force_stage(g: np.ndarray, ctx: CompileContext, names: str, reads: Names, adds: Names) -> Stage:
     gx, gy, gz = (float(a) for a in g)
     dim, is_wall = ctx.dim, ctx.is_wall
     ov = ctx.off("v")
@@ -338,7 +361,7 @@ def body_force_stage(g: np.ndarray, ctx: CompileContext, names: str, reads: Name
         body_force(b.P, b.R)
 
     vector = ", ".join(f"{float(a):g}" for a in g[:dim])
-    return Stage(f"body force {names}", names, "particles", reads, writes, run, note=f"g = ({vector}) m/s^2")
+    return Stage(f"body force {names}", names, "particles", reads, (), run, note=f"g = ({vector}) m/s^2", adds_to=adds)
 
 
 def fixed_walls_stage(ctx: CompileContext, name: str, reads: Names, writes: Names, state_from_fluid: bool = False) -> Stage:
@@ -365,10 +388,11 @@ def fixed_walls_stage(ctx: CompileContext, name: str, reads: Names, writes: Name
         "evaluation (the wall-state stage), so their own rates are zero"
         if state_from_fluid
         else "wall particles keep position and velocity; their density follows the continuity equation",
+        scope="walls",
     )
 
 
-def marker_force_stage(boundary: ForceBoundary, ctx: CompileContext, reads: Names, writes: Names) -> Stage:
+def marker_force_stage(boundary: ForceBoundary, ctx: CompileContext, reads: Names, adds: Names) -> Stage:
     accel = as_compiled(boundary.compile_force(ctx))
     dim = ctx.dim
     ox, ov = ctx.off("x"), ctx.off("v")
@@ -394,8 +418,8 @@ def marker_force_stage(boundary: ForceBoundary, ctx: CompileContext, reads: Name
         markers(b.P, b.R, b.W, b.marker_offsets, b.marker_indices, b.h)
 
     return Stage(
-        f"wall force {boundary.name}", boundary.name, "pairs", reads, writes, run,
-        note="fluid-marker pairs; markers take no part in the SPH sums",
+        f"wall force {boundary.name}", boundary.name, "pairs", reads, (), run,
+        note="fluid-marker pairs; markers take no part in the SPH sums", adds_to=adds,
     )
 
 

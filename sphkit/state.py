@@ -53,13 +53,15 @@ class Layout:
     _aliases: dict[str, str] = field(default_factory=dict)
 
     @classmethod
-    def standard(cls, dim: int) -> Layout:
+    def standard(cls, dim: int, evolved_pressure: bool = False) -> Layout:
+        """The fields every scheme has; ``evolved_pressure``: ``p`` is evolved (a formulation
+        with its own pressure equation), not set from ``rho`` by the EOS."""
         layout = cls(dim)
         layout.add("x", dim, evolved=True, description="position [m]")
         layout.add("v", dim, evolved=True, description="velocity [m/s]")
         layout.add("rho", 1, evolved=True, description="density [kg/m^dim]")
         layout.add("m", 1, description="mass [kg]")
-        layout.add("p", 1, description="pressure [Pa]")
+        layout.add("p", 1, evolved=evolved_pressure, description="pressure [Pa]")
         layout.add("c", 1, description="sound speed [m/s]")
         return layout
 

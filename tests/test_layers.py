@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("numerics", ("sphkit.neighbours", "sphkit.geometry", "sphkit.kernel_eval", "sphkit.chain", "sphkit.state",
                   "sphkit.timestep", "sphkit.terms", "sphkit.context", "sphkit.pairloop")),
     # a scheme becomes a time loop
-    ("engine", ("sphkit.assembly", "sphkit.formloop", "sphkit.stages", "sphkit.energy", "sphkit.simulation", "sphkit.scene")),
+    ("engine", ("sphkit.assembly", "sphkit.formloop", "sphkit.stages", "sphkit.stageorder", "sphkit.energy", "sphkit.simulation", "sphkit.scene")),
     # study files: schema, variants, sweeps, cases, checks
     ("study", ("sphkit.study", "sphkit.study.*")),
     # running studies: case directories, executors, the scheduler

@@ -124,9 +124,12 @@ class RateProbe:
         self.buffers = Buffers(
             P, self._R, self.neighbours.offsets, self.neighbours.indices, self.kd, self.h, self.fallbacks
         )
+        if lay["p"].evolved:  # the formulation evolves p: it starts at the EOS's of rho
+            self.pipeline.initial_eos(P)
         if self.pipeline.initialise is not None:  # the formulation's initial values of its own fields
+            assert self.pipeline.eos_stage is not None
             with self.threads():
-                self.pipeline.stages[0].run(self.buffers)  # p and c from the EOS first
+                self.pipeline.eos_stage.run(self.buffers)  # p and c from the EOS first
             self.pipeline.initialise(P)
         # The stages before the first one that writes a rate (EOS, wall state, kernel
         # corrections, gradients) run now; the rest (the formulation and what follows) when a

@@ -120,7 +120,8 @@ def _sentinel(name: str, block: np.ndarray, rng: np.random.Generator) -> np.ndar
 def stage_discrepancies(step: Stage | PostStep, layout: Layout, buffers: Buffers, seed: int = 0) -> list[str]:
     """Differences between what ``step`` declares and what it touches (empty when they agree)."""
     seen = measure_stage(step, layout, buffers, seed)
-    declared_reads, declared_writes = set(step.reads), set(step.writes)
+    # (a stage that adds to a rate changes it: measured as a write)
+    declared_reads, declared_writes = set(step.reads), {*step.writes, *getattr(step, "adds_to", ())}
     out = []
     for label, declared, measured in (("reads", declared_reads, seen.reads), ("writes", declared_writes, seen.writes)):
         if measured - declared:

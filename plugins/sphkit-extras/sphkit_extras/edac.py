@@ -9,8 +9,6 @@ from sphkit.components import Equations, Fields, FieldSpec, Formulation, Physics
 from sphkit.context import FormulationContext
 from sphkit.jit import njit
 
-#: The evolved field EDAC adds: its pressure's change since t = 0 (the EDAC pressure is ``p + p_offset``).
-P_OFFSET = "p_offset"
 #: The auxiliary field of the summation density, the particles' volume proxy ``V = m / rho_sum``.
 RHO_SUM = "rho_sum"
 
@@ -60,29 +58,22 @@ class Edac(Formulation):
     sound speed ``ctx.c0``. The paper's artificial viscosity is sphkit's
     ``monaghan_artificial``, its laminar term ``morris_laminar`` (both a pair viscosity).
 
-    **The pressure and the EOS.** sphkit gives every scheme an EOS, which sets ``p`` and
-    ``c`` from the density column ``rho`` before this loop; a scene's initial pressure
-    reaches the particles only through it (as ``rho = eos.density(p_init)``), and a field
-    a formulation adds starts at zero. So the fluid's ``rho`` is not evolved
-    (``drho/dt = 0``): the EOS keeps returning the initial pressure ``p(0)``, and the
-    evolved field ``p_offset`` (zero at ``t = 0``) holds the change since then,
-    ``p_edac = p + p_offset``, with ``d(p_offset)/dt`` the rate of eq. (10). The EOS is
-    thus the initial pressure and the sound speed ``c`` of the time step, nothing more;
-    the momentum equation never sees a pressure computed from a changing density. The
-    volume proxy is the summation density, kept in the auxiliary field ``rho_sum``; the
-    fluid's ``rho`` stays the scene's initial density, and that is the density the
-    scheme's other components read (a pair viscosity's ``rho_ij``, a velocity filter's
-    weights). A density term of the scheme (``density_diffusion``) acts on the walls
-    only: the fluid has no continuity equation.
-
-    What sphkit records: ``p`` in snapshots and metrics is the EOS's pressure of ``rho``,
-    so for the fluid the *initial* pressure; the EDAC pressure ``p + p_offset`` and
-    ``rho_sum`` are not written (sphkit writes no field a component adds).
+    **The pressure and the EOS.** The formulation evolves ``p`` itself: its sum ``dp`` is
+    the rate of ``p`` (``Sum("dp", "scalar", "p")``), so the framework makes ``p`` an evolved
+    field, starts it at the EOS's pressure of the initial density (a scene's initial
+    pressure reaches the particles as ``rho = eos.density(p_init)``) and from then on the
+    EOS stage sets only the sound speed ``c`` and the walls' ``p``. The fluid's ``rho`` is not
+    evolved (``drho/dt = 0``): it stays the scene's initial density, and that is the density
+    the scheme's other components read (a pair viscosity's ``rho_ij``, a velocity filter's
+    weights). The volume proxy is the summation density, kept in the auxiliary field
+    ``rho_sum``. A density term of the scheme (``density_diffusion``) acts on the walls only:
+    the fluid has no continuity equation. Snapshots and metrics record the EDAC pressure
+    as ``p``.
 
     **Walls.** Dynamic wall particles (``dynamic_boundary``) keep the pressure that
     boundary gives them: their density follows the continuity equation,
     ``drho_i/dt = sum_j m_j v_ij . gamma_ij`` (+ density terms), their pressure is the
-    EOS's, ``p_offset`` stays zero, and the boundary's density floor keeps them from
+    EOS's (``dp/dt = 0``: the EOS stage sets it), and the boundary's density floor keeps them from
     sucking fluid in. (With wall pressures from eq. (10) the floor has nothing to act on:
     the pressure falls below zero where the water leaves a wall, and the dam break at
     L/dx = 20 pulled a particle through the left wall at t = 0.035 s.) Their volume is
@@ -95,9 +86,9 @@ class Edac(Formulation):
     energy record ``sum m (|v|^2/2 + e(rho)) - m g . x`` is the mechanical energy plus a
     constant (and the walls' internal energy), and its drift is what EDAC dissipates.
 
-    Fields: reads ``x, v, m, p``, ``p_offset`` and (with walls) ``kind`` of every particle;
-    writes ``rho_sum [n]`` and the rates ``dx/dt [n, dim]``, ``dv/dt [n, dim]``,
-    ``drho/dt [n]``, ``d(p_offset)/dt [n]``.
+    Fields: reads ``x, v, m, p`` and (with walls) ``kind`` of every particle; writes
+    ``rho_sum [n]`` and the rates ``dx/dt [n, dim]``, ``dv/dt [n, dim]``, ``drho/dt [n]``,
+    ``dp/dt [n]``.
     """
 
     name = "edac"
@@ -111,16 +102,14 @@ class Edac(Formulation):
 
     def fields(self, dim: int) -> Fields:
         return Fields(
-            reads=("x", "v", "m", "p", "kind", P_OFFSET, RHO_SUM),
-            adds=(
-                FieldSpec(P_OFFSET, "scalar", evolved=True, description="EDAC pressure less the EOS's, p_edac - p [Pa]"),
-                FieldSpec(RHO_SUM, "scalar", description="summation density sum_j m_j W_ij [kg/m^dim]"),
-            ),
+            reads=("x", "v", "m", "p", "kind", RHO_SUM),
+            adds=(FieldSpec(RHO_SUM, "scalar", description="summation density sum_j m_j W_ij [kg/m^dim]"),),
         )
 
     def equations(self, dim: int) -> Equations:
         # the fluid's density is not evolved (the summation's is its volume): density terms act on walls
-        sums = (Sum("dv", "vector", "v"), Sum("drho", "scalar", "rho"), Sum("dp", "scalar", P_OFFSET))
+        # the pressure is evolved: a sum that is the rate of p (the EOS then sets only c and the walls' p)
+        sums = (Sum("dv", "vector", "v"), Sum("drho", "scalar", "rho"), Sum("dp", "scalar", "p"))
         return Equations(
             sums=sums, momentum="antisymmetric", continuity="antisymmetric", density_terms="walls", summation_density=RHO_SUM
         )
@@ -134,7 +123,7 @@ class Edac(Formulation):
     def compile(self, ctx: FormulationContext) -> Physics:
         dim, is_wall, gamma = ctx.dim, ctx.is_wall, ctx.momentum_gradient
         ov, om, op = ctx.off("v"), ctx.off("m"), ctx.off("p")
-        odp, osum = ctx.off(P_OFFSET), ctx.off(RHO_SUM)
+        osum = ctx.off(RHO_SUM)
         drho, dp = ctx.slot("drho"), ctx.slot("dp")
         c2 = float(ctx.c0) ** 2
         nu_per_h = float(self.params.alpha) * float(ctx.c0) / 8.0
@@ -145,8 +134,7 @@ class Edac(Formulation):
             cx, cy, cz, _ex, _ey, _ez = gamma(q)
             rho_i, m_i = P[i, osum], P[i, om]
             rho_j, m_j = P[j, osum], P[j, om]
-            p_i = P[i, op] + P[i, odp]
-            p_j = P[j, op] + P[j, odp]
+            p_i, p_j = P[i, op], P[j, op]
             vol_i = m_i / rho_i
             vol_j = m_j / rho_j
             coef = p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)

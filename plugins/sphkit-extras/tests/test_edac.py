@@ -12,7 +12,7 @@ import pytest
 
 import sphkit
 from sphkit.testing.probe import RateProbe, SchemeParts
-from sphkit_extras.edac import P_OFFSET, RHO_SUM, Edac
+from sphkit_extras.edac import RHO_SUM, Edac
 
 # The modules of sphkit a plugin may import: those the plugin guide names (it lists no set
 # of its own; see the README's notes), and the testing helpers.
@@ -37,7 +37,7 @@ def probe_for(
     dp: np.ndarray | None = None,
     **params: float,
 ) -> RateProbe:
-    """EDAC (no viscosity) evaluated on the cloud, with ``p_offset`` set to ``dp``."""
+    """EDAC (no viscosity) evaluated on the cloud, its evolved pressure ``p`` the EOS's plus ``dp``."""
     registry = sphkit.build_registry()
     eos = eos or {"name": "linear", "c0": 10.0}
     parts = SchemeParts(
@@ -60,8 +60,8 @@ def probe_for(
         periods=(length, length, 0.0) if periodic else (0.0, 0.0, 0.0),
     )
     if dp is not None:
-        # RateProbe starts added fields at zero; set p_offset and evaluate again
-        probe.P[:, probe.layout.offset(P_OFFSET)] = dp
+        # RateProbe starts the evolved pressure at the EOS's; change it and evaluate again
+        probe.P[:, probe.layout.offset("p")] += dp
         probe.pipeline.evaluate(probe.buffers)
     return probe
 
@@ -81,8 +81,8 @@ def test_divergence_term_on_a_linear_velocity_field():
     tait = probe_for(x, v, dx, eos={"name": "tait", "c0": 10.0}, rho=1.01, periodic=False)
     inner = interior(x, n * dx, 3.0 * dx)
     expected = -linear.field(RHO_SUM)[inner] * 10.0**2 * (a + b)
-    assert np.allclose(linear.rate(P_OFFSET)[inner], expected, rtol=0.02)
-    assert np.allclose(tait.rate(P_OFFSET), linear.rate(P_OFFSET), rtol=1e-12, atol=0.0)
+    assert np.allclose(linear.rate("p")[inner], expected, rtol=0.02)
+    assert np.allclose(tait.rate("p"), linear.rate("p"), rtol=1e-12, atol=0.0)
     assert not np.allclose(tait.field("p"), linear.field("p"))  # the EOS pressures differ
     assert np.all(linear.rate("rho") == 0.0)
 
@@ -103,9 +103,9 @@ def test_damping_term_is_the_laplacian_of_the_pressure():
     dp = 0.1 * np.cos(k * x[:, 0])
     probe = probe_for(x, np.zeros_like(x), dx, dp=dp, alpha=0.5)
     nu = 0.5 * 1.3 * dx * 10.0 / 8.0
-    assert np.allclose(probe.rate(P_OFFSET), -nu * k**2 * dp, atol=0.03 * nu * k**2 * 0.1)
+    assert np.allclose(probe.rate("p"), -nu * k**2 * dp, atol=0.03 * nu * k**2 * 0.1)
     undamped = probe_for(x, np.zeros_like(x), dx, dp=dp, alpha=0.0)
-    assert np.all(undamped.rate(P_OFFSET) == 0.0)
+    assert np.all(undamped.rate("p") == 0.0)
 
 
 def test_a_fluid_at_rest_with_any_uniform_pressure_change_stays_at_rest():
@@ -113,12 +113,12 @@ def test_a_fluid_at_rest_with_any_uniform_pressure_change_stays_at_rest():
     x = lattice(n, dx)
     probe = probe_for(x, np.zeros_like(x), dx, eos={"name": "linear", "c0": 10.0, "background_pressure": 1.0}, dp=np.full(n * n, 3.5))
     assert np.abs(probe.rate("v")).max() < 1e-10
-    assert np.abs(probe.rate(P_OFFSET)).max() < 1e-10
+    assert np.abs(probe.rate("p")).max() < 1e-10
 
 
 @pytest.mark.parametrize("corrections", [(), ("kernel_renormalisation", "gradient_correction")], ids=["plain", "corrected"])
 def test_momentum_is_conserved_with_a_pressure_change(corrections):
-    """The kit checks momentum at p_offset = 0; here the EDAC pressure differs from the EOS's."""
+    """The kit checks momentum at the EOS's pressure; here the EDAC pressure differs from it."""
     rng = np.random.default_rng(3)
     n, dx = 14, 1.0 / 14
     x = lattice(n, dx) + rng.uniform(-0.2, 0.2, (n * n, 2)) * dx

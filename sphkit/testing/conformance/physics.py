@@ -93,8 +93,8 @@ def pressure_direction(ctx: Context, f: Formulation, dim: int, chain: list[Compo
 
     A lattice, not a jittered cloud: a uniform pressure pushes nowhere only where the
     neighbourhoods are symmetric, and the mean pressure is 25 times its variation. Every
-    built-in pressure is the EOS's of the density column: EDAC's is ``p + p_offset`` with
-    ``p_offset = 0`` at the start, its volumes from the summation density, which on a
+    built-in pressure is the EOS's of the density column at the start (EDAC evolves ``p``
+    from there), EDAC's volumes from the summation density, which on a
     lattice of masses ``rho dx^dim`` is the density column to the lattice's accuracy; the
     transport-velocity background pressure moves the particles (``dv_transport``), not
     ``dv/dt``."""
