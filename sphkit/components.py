@@ -27,12 +27,17 @@ length, ``h`` the smoothing length, ``w`` the (corrected) kernel value seen
 from ``i`` and ``(gx, gy, gz)`` the pair gradient of the equation the term
 enters (the formulation says which). Vectors always have three components;
 the unused ones are zero.
+
+Every compiled signature is a :class:`typing.Protocol` below (:class:`VectorPairTerm`,
+:class:`ShapeFunction`, ...), and the base classes' methods are annotated with them: a
+component whose functions are annotated is checked against the contract by mypy
+(docs/plugin-guide.md, "Type checking").
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol
 
@@ -62,18 +67,221 @@ CATEGORIES: tuple[str, ...] = (
 
 NAME_PATTERN = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")
 
-#: A compiled scalar function of the density (pressure, sound speed, internal energy).
-ScalarFunction = Callable[[float], float]
-#: ``term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> (ax, ay, az)``: a vector pair term.
-VectorPairTerm = Callable[..., tuple[float, float, float]]
-#: ``term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> float``: a scalar pair term.
-ScalarPairTerm = Callable[..., float]
-#: ``rates(P, R, offsets, indices, kd, h) -> None``: a formulation's compiled loop.
-RatesFunction = Callable[..., None]
-#: ``apply(P, offsets, indices, kd, h) -> None``: an operation on the state with a neighbour list.
-StateFunction = Callable[..., None]
-#: ``fix(P) -> None``: an operation on the state after every step.
-PostStepFunction = Callable[..., None]
+# -- compiled signatures ---------------------------------------------------------------
+#
+# What the functions a component compiles take and return, as Protocols (a type checker
+# holds a plain function to them; the arguments are positional, so their names are
+# yours). ``P`` is the packed particle array ``[n, ncols]``, ``kd`` the kernel-correction
+# data ``[n, width]``, ``offsets``/``indices`` a neighbour list in CSR form (particle
+# ``i``'s neighbours are ``indices[offsets[i]:offsets[i + 1]]``), ``h`` the smoothing
+# length; ``i``, ``j`` are rows of ``P``, every other scalar a float.
+
+
+class ShapeFunction(Protocol):
+    """``w(q) -> float``: a kernel's dimensionless shape, or its derivative ``dw/dq``, at ``q = r/h >= 0``."""
+
+    def __call__(self, q: float, /) -> float: ...
+
+
+class KernelFunction(Protocol):
+    """``value(r, h) -> W`` or ``gradient_factor(r, h) -> F`` of a compiled kernel
+    (:class:`sphkit.kernel_eval.CompiledKernel`), with ``grad_i W_ij = F (x_i - x_j)``."""
+
+    def __call__(self, r: float, h: float, /) -> float: ...
+
+
+class KernelValueAndGradient(Protocol):
+    """``value_and_gradient(r, h) -> (W, F)``: a compiled kernel's value and gradient factor at once."""
+
+    def __call__(self, r: float, h: float, /) -> tuple[float, float]: ...
+
+
+class DensityFunction(Protocol):
+    """``f(rho) -> float``: an equation of state's pressure, sound speed or specific internal energy."""
+
+    def __call__(self, rho: float, /) -> float: ...
+
+
+class EosState(Protocol):
+    """``state(rho) -> (p, c)``: an equation of state's pressure and sound speed at once."""
+
+    def __call__(self, rho: float, /) -> tuple[float, float]: ...
+
+
+class CorrectionAccumulate(Protocol):
+    """``accumulate(acc, w, gx, gy, gz, dx, dy, dz, vj) -> None``: add neighbour ``j``'s share
+    to a kernel correction's sums ``acc`` (``float64[data_width]``), given the kernel value and
+    gradient seen from ``i``, ``(dx, dy, dz) = r_j - r_i`` and ``vj = m_j / rho_j``."""
+
+    def __call__(
+        self, acc: np.ndarray, w: float, gx: float, gy: float, gz: float, dx: float, dy: float, dz: float, vj: float, /
+    ) -> None: ...
+
+
+class CorrectionFinalize(Protocol):
+    """``finalize(acc, kd, i) -> fallbacks``: turn particle ``i``'s sums into its data in
+    ``kd[i]``; 1 if it fell back (e.g. a singular matrix), else 0."""
+
+    def __call__(self, acc: np.ndarray, kd: np.ndarray, i: int, /) -> int: ...
+
+
+class CorrectionApply(Protocol):
+    """``apply(kd, i, w, gx, gy, gz) -> (w, gx, gy, gz)``: a kernel value and gradient seen
+    from ``i``, corrected."""
+
+    def __call__(
+        self, kd: np.ndarray, i: int, w: float, gx: float, gy: float, gz: float, /
+    ) -> tuple[float, float, float, float]: ...
+
+
+class CorrectionFromMoments(Protocol):
+    """``from_moments(acc, mom) -> None``: a :class:`sphkit.chain.MomentCorrection`'s sums
+    from the 16 moments of the kernel it sees (see ``compile_moments``)."""
+
+    def __call__(self, acc: np.ndarray, mom: np.ndarray, /) -> None: ...
+
+
+class VectorPairTerm(Protocol):
+    """``term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> (ax, ay, az)``: neighbour ``j``'s
+    contribution to a vector rate of ``i`` (a pair viscosity's ``dv_i/dt``, a velocity
+    filter's ``delta``), with ``(rx, ry, rz) = x_i - x_j``, its length ``r``, the (corrected)
+    kernel value ``w`` and the pair gradient ``(gx, gy, gz)``, both seen from ``i``."""
+
+    def __call__(
+        self, i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        w: float, gx: float, gy: float, gz: float, /,
+    ) -> tuple[float, float, float]: ...
+
+
+class ScalarPairTerm(Protocol):
+    """``term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> float``: neighbour ``j``'s
+    contribution to a scalar rate of ``i`` (a density term's ``drho_i/dt``); arguments as
+    :class:`VectorPairTerm`'s."""
+
+    def __call__(
+        self, i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        w: float, gx: float, gy: float, gz: float, /,
+    ) -> float: ...
+
+
+class VectorPairTermBoth(Protocol):
+    """``term(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz) -> (ax, ay, az, bx, by, bz)``:
+    a vector pair term seen from both ends: ``i``'s value (kernel ``wi``, gradient ``g``),
+    then ``j``'s (``wj``, ``(hx, hy, hz)``), equal to the one-sided term called from ``i``
+    and from ``j`` (with the separation reversed)."""
+
+    def __call__(
+        self, i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float, /,
+    ) -> tuple[float, float, float, float, float, float]: ...
+
+
+class ScalarPairTermBoth(Protocol):
+    """``term(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz) -> (a, b)``: a scalar
+    pair term seen from both ends (as :class:`VectorPairTermBoth`)."""
+
+    def __call__(
+        self, i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float, /,
+    ) -> tuple[float, float]: ...
+
+
+class StressFunction(Protocol):
+    """``stress(gradv, rho, tau) -> None``: fill one particle's viscous stress ``tau``
+    (``float64[dim*dim]``, row-major) from its velocity gradient ``gradv[a*dim + b] = dv_a/dx_b``
+    and its density."""
+
+    def __call__(self, gradv: np.ndarray, rho: float, tau: np.ndarray, /) -> None: ...
+
+
+class StateFunction(Protocol):
+    """``apply(P, offsets, indices, kd, h) -> None``: an operation on the state with a fresh
+    neighbour list (a state correction)."""
+
+    def __call__(self, P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float, /) -> None: ...
+
+
+class PostStepFunction(Protocol):
+    """``fix(P) -> None``: an operation on the state after every step, or once on the initial state."""
+
+    def __call__(self, P: np.ndarray, /) -> None: ...
+
+
+class WallStateFunction(Protocol):
+    """``update(P, offsets, indices, h) -> None``: set the wall particles' state from their
+    fluid neighbours (called from Python at the start of every rate evaluation)."""
+
+    def __call__(self, P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float, /) -> None: ...
+
+
+class MarkerForce(Protocol):
+    """``accel(i, k, P, rx, ry, rz, r, h, W) -> (ax, ay, az)``: the acceleration of fluid
+    particle ``i`` from wall marker ``k`` of the marker array ``W``, ``(rx, ry, rz) = x_i - x_k``."""
+
+    def __call__(
+        self, i: int, k: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, W: np.ndarray, /
+    ) -> tuple[float, float, float]: ...
+
+
+class MarkerPotential(Protocol):
+    """``phi(i, k, P, r, h, W) -> float``: the potential of a :class:`MarkerForce` per unit fluid mass [J/kg]."""
+
+    def __call__(self, i: int, k: int, P: np.ndarray, r: float, h: float, W: np.ndarray, /) -> float: ...
+
+
+class Separation(Protocol):
+    """``separation(P, i, j) -> (rx, ry, rz, r)``: ``x_i - x_j`` (minimum image in periodic
+    boxes) and its length."""
+
+    def __call__(self, P: np.ndarray, i: int, j: int, /) -> tuple[float, float, float, float]: ...
+
+
+class IsWall(Protocol):
+    """``is_wall(P, i) -> bool``: whether particle ``i`` is a wall particle."""
+
+    def __call__(self, P: np.ndarray, i: int, /) -> bool: ...
+
+
+class KernelSum(Protocol):
+    """``kernel_sum(P, offsets, indices, h, i) -> float``: ``sum_j m_j W_ij`` over particle ``i``'s neighbours."""
+
+    def __call__(self, P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float, i: int, /) -> float: ...
+
+
+class PairBody(Protocol):
+    """``pair(P, i, j, q) -> to_i + to_j``: a formulation's contributions of one pair."""
+
+    def __call__(self, P: np.ndarray, i: int, j: int, q: Pair, /) -> tuple[float, ...]: ...
+
+
+class ParticleFunction(Protocol):
+    """``prepare(P, i) -> None``: a per-particle step before the pairs."""
+
+    def __call__(self, P: np.ndarray, i: int, /) -> None: ...
+
+
+class FinishFunction(Protocol):
+    """``finish(P, i, s) -> None``: turn a particle's sums ``s`` into rates, in place."""
+
+    def __call__(self, P: np.ndarray, i: int, s: np.ndarray, /) -> None: ...
+
+
+class AdvectionFunction(Protocol):
+    """``advection(P, i) -> (ux, uy, uz)``: the velocity a particle moves with."""
+
+    def __call__(self, P: np.ndarray, i: int, /) -> tuple[float, float, float]: ...
+
+
+class StressWeights(Protocol):
+    """``stress_weights(P, i, j) -> (ci, cj)``: the weights of the viscous stress in ``dv_i/dt``."""
+
+    def __call__(self, P: np.ndarray, i: int, j: int, /) -> tuple[float, float]: ...
+
+
+class PairGradientFunction(Protocol):
+    """``gradient(q) -> (cx, cy, cz, ex, ey, ez)``: a declared pair gradient seen from ``i`` and from ``j``."""
+
+    def __call__(self, q: Pair, /) -> tuple[float, float, float, float, float, float]: ...
 
 
 class ParamsModel(BaseModel):
@@ -211,7 +419,7 @@ class Kernel(Component):
         """Radius of the support, in units of ``h``: ``w(q) = 0`` for ``q >= support``."""
         raise NotImplementedError
 
-    def shape_functions(self, dim: int) -> tuple[ScalarFunction, ScalarFunction]:
+    def shape_functions(self, dim: int) -> tuple[ShapeFunction, ShapeFunction]:
         """Return ``(w, dwdq)`` for ``dim`` dimensions: scalar functions of ``q = r/h``,
         compilable by numba. Most kernels return the same pair for every dimension;
         Wendland functions differ by dimension."""
@@ -247,16 +455,16 @@ class EquationOfState(Component):
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("rho",), writes=("p", "c"))
 
-    def functions(self, rho0: float) -> tuple[ScalarFunction, ScalarFunction]:
+    def functions(self, rho0: float) -> tuple[DensityFunction, DensityFunction]:
         raise NotImplementedError
 
-    def state_function(self, rho0: float) -> Callable[[float], tuple[float, float]] | None:
+    def state_function(self, rho0: float) -> EosState | None:
         """Optionally, ``state(rho) -> (p, c)`` in one function (sharing the work of the
         two, e.g. a logarithm), equal to ``functions``' pair; ``None``: sphkit calls both
         (the conformance kit checks a given one against them)."""
         return None
 
-    def internal_energy(self, rho0: float) -> ScalarFunction:
+    def internal_energy(self, rho0: float) -> DensityFunction:
         """``e(rho)``, the specific internal energy, zero at ``rho0``, with ``de/drho = p/rho^2``
         (background pressure included). A closed form where there is one."""
         raise NotImplementedError
@@ -302,7 +510,8 @@ class KernelCorrection(Correction):
     ``apply`` then maps an (already partly corrected) kernel value and gradient
     seen from particle ``i`` to the corrected ones.
 
-    ``compile(dim, offset)`` returns the three compiled functions::
+    ``compile(dim, offset)`` returns the three compiled functions
+    (:class:`CorrectionAccumulate`, :class:`CorrectionFinalize`, :class:`CorrectionApply`)::
 
         accumulate(acc, w, gx, gy, gz, dx, dy, dz, vj) -> None
             # acc: float64[data_width] scratch, zeroed per particle;
@@ -322,7 +531,7 @@ class KernelCorrection(Correction):
     def data_width(self, dim: int) -> int:
         raise NotImplementedError
 
-    def compile(self, dim: int, offset: int) -> tuple[Callable[..., None], Callable[..., int], Callable[..., Any]]:
+    def compile(self, dim: int, offset: int) -> tuple[CorrectionAccumulate, CorrectionFinalize, CorrectionApply]:
         raise NotImplementedError
 
     def fields(self, dim: int) -> Fields:
@@ -346,7 +555,7 @@ class VelocityFilter(Correction):
     def compile(self, ctx: CompileContext) -> VectorPairTerm:
         raise NotImplementedError
 
-    def compile_both(self, ctx: CompileContext) -> Callable[..., Any] | None:
+    def compile_both(self, ctx: CompileContext) -> VectorPairTermBoth | None:
         """Optionally, the term seen from both ends of a pair in one function (see
         :class:`sphkit.context.FormulationContext`, ``advection_pair``), sharing the
         arithmetic of the two ends; ``None`` (the default): sphkit calls the one-sided
@@ -371,7 +580,7 @@ class DensityTerm(Correction):
     def compile(self, ctx: CompileContext) -> ScalarPairTerm:
         raise NotImplementedError
 
-    def compile_both(self, ctx: CompileContext) -> Callable[..., Any] | None:
+    def compile_both(self, ctx: CompileContext) -> ScalarPairTermBoth | None:
         """Optionally, the term seen from both ends of a pair in one function
         (``continuity_pair``); ``None``: sphkit calls the one-sided term twice."""
         return None
@@ -440,7 +649,7 @@ class PairViscosity(Viscosity):
     def compile_pair(self, ctx: CompileContext) -> VectorPairTerm:
         raise NotImplementedError
 
-    def compile_pair_both(self, ctx: CompileContext) -> Callable[..., Any] | None:
+    def compile_pair_both(self, ctx: CompileContext) -> VectorPairTermBoth | None:
         """Optionally, the term seen from both ends of a pair in one function
         (``momentum_pair``); ``None``: sphkit calls the one-sided term twice."""
         return None
@@ -459,7 +668,7 @@ class StressViscosity(Viscosity):
     adds the divergence of ``tau`` to the momentum equation (``ctx.stress_term``).
     """
 
-    def compile_stress(self, ctx: CompileContext) -> Callable[..., None]:
+    def compile_stress(self, ctx: CompileContext) -> StressFunction:
         raise NotImplementedError
 
     def fields(self, dim: int) -> Fields:
@@ -583,42 +792,6 @@ class Equations:
         return next((s for s in self.sums if s.rate_of == field), None)
 
 
-class PairBody(Protocol):
-    """``pair(P, i, j, q) -> to_i + to_j``: a formulation's contributions of one pair."""
-
-    def __call__(self, P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]: ...
-
-
-class ParticleFunction(Protocol):
-    """``prepare(P, i) -> None``: a per-particle step before the pairs."""
-
-    def __call__(self, P: np.ndarray, i: int) -> None: ...
-
-
-class FinishFunction(Protocol):
-    """``finish(P, i, s) -> None``: turn a particle's sums ``s`` into rates, in place."""
-
-    def __call__(self, P: np.ndarray, i: int, s: np.ndarray) -> None: ...
-
-
-class AdvectionFunction(Protocol):
-    """``advection(P, i) -> (ux, uy, uz)``: the velocity a particle moves with."""
-
-    def __call__(self, P: np.ndarray, i: int) -> tuple[float, float, float]: ...
-
-
-class StressWeights(Protocol):
-    """``stress_weights(P, i, j) -> (ci, cj)``: the weights of the viscous stress in ``dv_i/dt``."""
-
-    def __call__(self, P: np.ndarray, i: int, j: int) -> tuple[float, float]: ...
-
-
-class PairGradientFunction(Protocol):
-    """``gradient(q) -> (cx, cy, cz, ex, ey, ez)``: a declared pair gradient seen from ``i`` and from ``j``."""
-
-    def __call__(self, q: Pair) -> tuple[float, float, float, float, float, float]: ...
-
-
 @dataclass(frozen=True)
 class Physics:
     """A formulation's compiled physics: what it does per pair and per particle.
@@ -740,11 +913,12 @@ class Formulation(Component):
 # -- integrators ------------------------------------------------------------------------
 
 
-class Stepper:
-    """What an integrator's ``make_stepper`` returns: ``step(dt)`` advances the system."""
+class Stepper(Protocol):
+    """What an integrator's ``make_stepper`` returns: ``step(dt)`` advances the system (any
+    object with that method; :class:`sphkit.integrate.RungeKuttaStepper` and
+    :class:`sphkit.integrate.SplittingStepper` are two)."""
 
-    def step(self, dt: float) -> None:
-        raise NotImplementedError
+    def step(self, dt: float, /) -> None: ...
 
 
 class Integrator(Component):
@@ -843,7 +1017,9 @@ class ParticleBoundary(Boundary):
         (``free_slip``); the conformance kit checks it by the viscous force on a plug flow."""
         return "no_slip"
 
-    def compile_wall_state(self, ctx: CompileContext, gravity: tuple[float, float, float], eos_state: Any) -> Any:
+    def compile_wall_state(
+        self, ctx: CompileContext, gravity: tuple[float, float, float], eos_state: EosState
+    ) -> WallStateFunction | None:
         """An optional ``update(P, offsets, indices, h) -> None``, called from Python
         (its loops compiled, e.g. with :func:`sphkit.jit.njit_parallel`), that writes the wall
         particles' fields (those :meth:`fields` declares as written) from their fluid
@@ -864,10 +1040,10 @@ class ForceBoundary(Boundary):
     fluid mass, with ``accel = -grad phi``; it enters the total energy.
     """
 
-    def compile_force(self, ctx: CompileContext) -> Callable[..., tuple[float, float, float]]:
+    def compile_force(self, ctx: CompileContext) -> MarkerForce:
         raise NotImplementedError
 
-    def potential(self, ctx: CompileContext) -> Callable[..., float] | None:
+    def potential(self, ctx: CompileContext) -> MarkerPotential | None:
         """``phi(i, k, P, r, h, W)``, the potential of the force; ``None`` if it has none."""
         return None
 

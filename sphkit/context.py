@@ -8,7 +8,7 @@ assembly builds the layout and the kernel chain first, then calls the components
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from sphkit.chain import KernelChain
 from sphkit.components import Equations
@@ -17,7 +17,9 @@ from sphkit.kernel_eval import CompiledKernel
 from sphkit.state import Layout
 
 if TYPE_CHECKING:
-    from sphkit.components import PairGradientFunction
+    import numpy as np
+
+    from sphkit.components import IsWall, KernelFunction, KernelSum, PairGradientFunction, Separation
 
 
 @dataclass(frozen=True)
@@ -54,10 +56,10 @@ class CompileContext:
     layout: Layout
     kernel: CompiledKernel
     chain: KernelChain
-    separation: Any
+    separation: Separation
     rho0: float
     c0: float
-    is_wall: Any
+    is_wall: IsWall
 
     @property
     def cut(self) -> float:
@@ -68,16 +70,16 @@ class CompileContext:
         """The first column of field ``name`` in the packed array."""
         return self.layout.offset(name)
 
-    def kernel_sum(self) -> Any:
+    def kernel_sum(self) -> KernelSum:
         """``kernel_sum(P, offsets, indices, h, i) -> float``: the summation density
         ``sum_j m_j W_ij`` of particle ``i`` (plain kernel, ``i`` itself included), a
         compiled function to call in a particle loop (one for every component that needs it)."""
         return _kernel_sum(self.kernel.value, self.separation, self.cut, self.off("m"))
 
 
-def _kernel_sum(value: Any, separation: Any, cut: float, om: int) -> Any:
+def _kernel_sum(value: KernelFunction, separation: Separation, cut: float, om: int) -> KernelSum:
     @njit(inline="always")
-    def kernel_sum(P, offsets, indices, h, i):  # type: ignore[no-untyped-def]
+    def kernel_sum(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float, i: int) -> float:
         total = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
@@ -114,9 +116,10 @@ class Pair(NamedTuple):
     hz: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FormulationContext(CompileContext):
-    """A :class:`CompileContext` with what a formulation's physics needs besides.
+    """A :class:`CompileContext` with what a formulation's physics needs besides (its own
+    fields given by keyword).
 
     Attributes
     ----------
@@ -140,9 +143,9 @@ class FormulationContext(CompileContext):
     """
 
     equations: Equations = field(default_factory=Equations)
-    momentum_gradient: PairGradientFunction | None = None
-    stress_gradient: PairGradientFunction | None = None
-    continuity_gradient: PairGradientFunction | None = None
+    momentum_gradient: PairGradientFunction
+    stress_gradient: PairGradientFunction
+    continuity_gradient: PairGradientFunction
     gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     has_walls: bool = False
     approach: tuple[int, int] | None = None

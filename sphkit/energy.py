@@ -30,18 +30,24 @@ O(1) for one whose momentum and continuity equations do not match.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from sphkit.assembly import Pipeline, SchemeParts, assemble
-from sphkit.components import DensityTerm, ForceBoundary, Inviscid, StateCorrection
+from sphkit.components import DensityFunction, DensityTerm, ForceBoundary, Inviscid, MarkerPotential, StateCorrection
 from sphkit.jit import njit, njit_particles, prange
 from sphkit.kernel_eval import as_compiled
 from sphkit.stages import Buffers
 
 #: The columns every case's time series carries.
 ENERGY_COLUMNS = ("E", "E_kinetic", "E_internal", "E_potential", "E_drift")
+
+#: ``total(P, orho, om) -> sum_i m_i e(rho_i)``.
+InternalSum = Callable[[np.ndarray, int, int], float]
+#: ``total(P, W, offsets, indices, h) -> sum_ik m_i phi(r_ik)`` over the listed fluid-marker pairs.
+WallSum = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float], float]
 
 
 @dataclass(frozen=True)
@@ -84,7 +90,7 @@ class EnergyMeter:
         self._internal = _internal_sum(as_compiled(parts.eos.internal_energy(rho0)))
         self.gravity = np.asarray(gravity, dtype=float)
         self.x_ref = np.asarray(x_ref, dtype=float)
-        self._wall = None
+        self._wall: WallSum | None = None
         boundary = pipeline.boundary
         if isinstance(boundary, ForceBoundary):
             phi = boundary.potential(pipeline.context)
@@ -108,7 +114,7 @@ class EnergyMeter:
         return EnergyParts(kinetic, internal, potential)
 
 
-def _internal_sum(e):  # type: ignore[no-untyped-def]
+def _internal_sum(e: DensityFunction) -> InternalSum:
     # a loop over particles: on one thread below PARTICLE_LOOPS_PARALLEL_FROM of them, so a
     # small case compiles only its serial version (the same chunks either way: the same sum)
     @njit_particles
@@ -126,7 +132,7 @@ def _internal_sum(e):  # type: ignore[no-untyped-def]
     return total
 
 
-def _wall_sum(phi, dim: int, ox: int, om: int):  # type: ignore[no-untyped-def]
+def _wall_sum(phi: MarkerPotential, dim: int, ox: int, om: int) -> WallSum:
     @njit
     def total(P: np.ndarray, W: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float) -> float:
         s = 0.0

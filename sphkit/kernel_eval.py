@@ -15,9 +15,13 @@ from typing import Any
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from sphkit.components import Kernel
+from sphkit.components import Kernel, KernelFunction, KernelValueAndGradient, ShapeFunction
 from sphkit.errors import ConfigError, Problem
 from sphkit.jit import ThreadedLoop, njit, njit_parallel, prange
+
+#: ``f(x, h, out) -> None``: a kernel evaluated on an array of pairs (``x`` distances ``[n]``
+#: into ``out [n]``, or separations ``[n, dim]`` into gradients ``[n, dim]``).
+ArrayFunction = Callable[[np.ndarray, float, np.ndarray], None]
 
 
 def as_compiled(func: Callable[..., Any]) -> Any:
@@ -46,13 +50,13 @@ class CompiledKernel:
 
     kernel: Kernel
     dim: int
-    value: Any
-    gradient_factor: Any
-    value_and_gradient: Any
+    value: KernelFunction
+    gradient_factor: KernelFunction
+    value_and_gradient: KernelValueAndGradient
     support_radius_factor: float
     sigma: float
-    _values: Any
-    _gradients: Any
+    _values: ArrayFunction
+    _gradients: ArrayFunction
 
     @classmethod
     def build(cls, kernel: Kernel, dim: int) -> CompiledKernel:
@@ -93,7 +97,9 @@ class CompiledKernel:
         return out
 
 
-def _make_scalar(w: Any, dwdq: Any, sigma: float, dim: int, support: float) -> tuple[Any, Any, Any]:
+def _make_scalar(
+    w: ShapeFunction, dwdq: ShapeFunction, sigma: float, dim: int, support: float
+) -> tuple[KernelFunction, KernelFunction, KernelValueAndGradient]:
     # compare r with support*h (not r/h with support): the neighbour search uses
     # support*h, and fl(support*h)/h can fall below support
 
@@ -122,7 +128,7 @@ def _make_scalar(w: Any, dwdq: Any, sigma: float, dim: int, support: float) -> t
     return value, gradient_factor, value_and_gradient
 
 
-def _make_arrays(value: Any, gradient_factor: Any, dim: int) -> tuple[Any, Any]:
+def _make_arrays(value: KernelFunction, gradient_factor: KernelFunction, dim: int) -> tuple[ArrayFunction, ArrayFunction]:
     @njit_parallel
     def values(r: np.ndarray, h: float, out: np.ndarray) -> None:
         for k in prange(r.shape[0]):

@@ -18,25 +18,52 @@ pays nothing, two threads pay a spill buffer of the upper half of the rows.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numba
 import numpy as np
 
 from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, njit_particles, prange
 
+if TYPE_CHECKING:
+    from sphkit.components import ParticleFunction, Separation
+
+
+class PairAccumulator(Protocol):
+    """``body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj) -> None``: add a pair's contributions
+    to ``S[i, :width]`` (those of ``i``) and ``T[tj, :width]`` (those of ``j``)."""
+
+    def __call__(
+        self, P: np.ndarray, kd: np.ndarray, i: int, j: int, rx: float, ry: float, rz: float, r: float, h: float,
+        S: np.ndarray, T: np.ndarray, tj: np.int64, /,
+    ) -> None: ...
+
+
+class RowFinish(Protocol):
+    """``finish(P, R, kd, i, s, work) -> None``: write row ``i`` of the rates from its sums ``s``."""
+
+    def __call__(self, P: np.ndarray, R: np.ndarray, kd: np.ndarray, i: int, s: np.ndarray, work: np.ndarray, /) -> None: ...
+
+
+class RatesFunction(Protocol):
+    """``rates(P, R, offsets, indices, kd, h) -> float``: a rate evaluation's loop over the
+    pairs, writing ``R``; it returns PySPH's time-step signal when it measures it, else 0."""
+
+    def __call__(
+        self, P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float, /
+    ) -> float: ...
 
 
 def pairwise_loop(
-    body: Any,
+    body: PairAccumulator,
     width: int,
-    finish: Any,
-    separation: Any,
+    finish: RowFinish,
+    separation: Separation,
     cut: float,
-    prepare: Any = None,
+    prepare: ParticleFunction | None = None,
     scratch: int = 0,
     approach: tuple[int, int] | None = None,
-) -> Any:
+) -> RatesFunction:
     """``rates(P, R, offsets, indices, kd, h) -> float`` that visits every listed pair
     ``i <= j`` closer than ``cut * h`` once: a compiled loop, called with the calling
     thread's numba thread count (one chunk of particles per thread).
@@ -70,7 +97,7 @@ def pairwise_loop(
         :mod:`sphkit.timestep`), at no extra pass over the pairs; without, it returns 0.
     """
     has_prepare = prepare is not None
-    prep = prepare if has_prepare else _nothing
+    prep = prepare if prepare is not None else _nothing
     # the per-particle passes before and after the pairs run on one thread below this
     # (a parallel region costs more to start than they take, see sphkit.jit)
     parallel_from = PARTICLE_LOOPS_PARALLEL_FROM
@@ -79,7 +106,7 @@ def pairwise_loop(
     ov, dim = (int(a) for a in approach) if approach is not None else (0, 1)
 
     @njit(inline="always")
-    def v_dot_r(P, i, j, rx, ry, rz):  # type: ignore[no-untyped-def]
+    def v_dot_r(P: np.ndarray, i: int, j: int, rx: float, ry: float, rz: float) -> float:
         vr = (P[i, ov] - P[j, ov]) * rx
         if dim > 1:
             vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
@@ -88,7 +115,9 @@ def pairwise_loop(
         return vr
 
     @njit_parallel
-    def loop(P, R, offsets, indices, kd, h, chunks):  # type: ignore[no-untyped-def]
+    def loop(
+        P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float, chunks: int
+    ) -> float:
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)  # the kernels return 0 at r >= cut * h themselves
         if has_prepare:
@@ -198,7 +227,10 @@ def _fill_upper(upper_offsets: np.ndarray, offsets: np.ndarray, indices: np.ndar
 
 
 @njit(inline="always")
-def _gather_sums(P, R, kd, i, sums, spill, chunks, n, width, finish, work):  # type: ignore[no-untyped-def]
+def _gather_sums(
+    P: np.ndarray, R: np.ndarray, kd: np.ndarray, i: int, sums: np.ndarray, spill: np.ndarray, chunks: int, n: int,
+    width: int, finish: RowFinish, work: np.ndarray,
+) -> None:
     s = sums[i]
     for t in range(chunks - 1):
         if i >= (t + 1) * n // chunks:  # particle i is in a later chunk than t's

@@ -14,13 +14,33 @@ Every pair term takes the arguments ``(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 
+from sphkit.components import IsWall, ScalarPairTerm, ScalarPairTermBoth, VectorPairTerm, VectorPairTermBoth
 from sphkit.jit import njit
 from sphkit.kernel_eval import as_compiled
+
+
+class StressTerm(Protocol):
+    """``stress(i, j, P, ci, cj, gx, gy, gz) -> (sx, sy, sz)``: the viscous stress of a pair
+    in ``dv_i/dt``, ``(ci tau_i + cj tau_j) . g``."""
+
+    def __call__(
+        self, i: int, j: int, P: np.ndarray, ci: float, cj: float, gx: float, gy: float, gz: float, /
+    ) -> tuple[float, float, float]: ...
+
+
+class StressTermBoth(Protocol):
+    """``stress(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz) -> (ax, ay, az, bx, by, bz)``:
+    :class:`StressTerm` for ``i``, then ``stress(j, i, P, di, dj, hx, hy, hz)`` for ``j``."""
+
+    def __call__(
+        self, i: int, j: int, P: np.ndarray, ci: float, cj: float, gx: float, gy: float, gz: float,
+        di: float, dj: float, hx: float, hy: float, hz: float, /,
+    ) -> tuple[float, float, float, float, float, float]: ...
 
 
 @njit(inline="always")
@@ -44,7 +64,7 @@ def no_stress_term(
     return -0.0, -0.0, -0.0
 
 
-def sum_vector_terms(terms: Sequence[Callable[..., Any]]) -> Any:
+def sum_vector_terms(terms: Sequence[VectorPairTerm]) -> VectorPairTerm:
     """One compiled vector pair term: the sum of ``terms`` (compiled as needed), or the no-op."""
     if not terms:
         return no_vector_term
@@ -54,7 +74,7 @@ def sum_vector_terms(terms: Sequence[Callable[..., Any]]) -> Any:
     return total
 
 
-def sum_scalar_terms(terms: Sequence[Callable[..., Any]]) -> Any:
+def sum_scalar_terms(terms: Sequence[ScalarPairTerm]) -> ScalarPairTerm:
     """One compiled scalar pair term: the sum of ``terms`` (compiled as needed), or the no-op."""
     if not terms:
         return no_scalar_term
@@ -64,9 +84,11 @@ def sum_scalar_terms(terms: Sequence[Callable[..., Any]]) -> Any:
     return total
 
 
-def _add_vector(a: Any, b: Any) -> Any:
+def _add_vector(a: VectorPairTerm, b: VectorPairTerm) -> VectorPairTerm:
     @njit(inline="always")
-    def term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):  # type: ignore[no-untyped-def]
+    def term(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+    ) -> tuple[float, float, float]:
         ax, ay, az = a(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
         bx, by, bz = b(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
         return ax + bx, ay + by, az + bz
@@ -74,22 +96,26 @@ def _add_vector(a: Any, b: Any) -> Any:
     return term
 
 
-def _add_scalar(a: Any, b: Any) -> Any:
+def _add_scalar(a: ScalarPairTerm, b: ScalarPairTerm) -> ScalarPairTerm:
     @njit(inline="always")
-    def term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):  # type: ignore[no-untyped-def]
+    def term(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+    ) -> float:
         return a(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) + b(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
 
     return term
 
 
-def make_stress_term(dim: int, otau: int, neighbour_only: bool = False) -> Any:
+def make_stress_term(dim: int, otau: int, neighbour_only: bool = False) -> StressTerm:
     """``stress(i, j, P, ci, cj, gx, gy, gz) = (ci tau_i + cj tau_j) . g`` for the
     row-major ``dim x dim`` stress stored from column ``otau`` (``neighbour_only``:
     ``cj tau_j . g``, ``ci`` not read)."""
     own = not neighbour_only
 
     @njit(inline="always")
-    def stress(i, j, P, ci, cj, gx, gy, gz):  # type: ignore[no-untyped-def]
+    def stress(
+        i: int, j: int, P: np.ndarray, ci: float, cj: float, gx: float, gy: float, gz: float
+    ) -> tuple[float, float, float]:
         sx = 0.0
         sy = 0.0
         sz = 0.0
@@ -111,30 +137,32 @@ def make_stress_term(dim: int, otau: int, neighbour_only: bool = False) -> Any:
     return stress
 
 
-def make_is_wall(okind: int | None) -> Any:
+def make_is_wall(okind: int | None) -> IsWall:
     """``is_wall(P, i) -> bool``: whether row ``i`` is a wall particle (always ``False``
     when the scheme has no wall particles, ``okind is None``)."""
     if okind is None:
 
         @njit(inline="always")
-        def never(P, i):  # type: ignore[no-untyped-def]
+        def never(P: np.ndarray, i: int) -> bool:
             return False
 
         return never
     ok = int(okind)
 
     @njit(inline="always")
-    def is_wall(P, i):  # type: ignore[no-untyped-def]
+    def is_wall(P: np.ndarray, i: int) -> bool:
         return P[i, ok] != 0.0
 
     return is_wall
 
 
-def fluid_pairs_only(term: Any, is_wall: Any) -> Any:
+def fluid_pairs_only(term: VectorPairTerm, is_wall: IsWall) -> VectorPairTerm:
     """``term`` on fluid-fluid pairs, the no-op on any pair with a wall particle."""
 
     @njit(inline="always")
-    def fluid(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):  # type: ignore[no-untyped-def]
+    def fluid(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+    ) -> tuple[float, float, float]:
         if is_wall(P, i) or is_wall(P, j):
             return -0.0, -0.0, -0.0
         return term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
@@ -153,12 +181,15 @@ def fluid_pairs_only(term: Any, is_wall: Any) -> Any:
 # :func:`both_ends_vector` / :func:`both_ends_scalar` call the one-sided term twice.
 
 
-def both_ends_vector(term: Any) -> Any:
+def both_ends_vector(term: VectorPairTerm) -> VectorPairTermBoth:
     """The two-sided form of a one-sided vector pair term (the term called from both ends)."""
     term = as_compiled(term)
 
     @njit(inline="always")
-    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    def pair(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+    ) -> tuple[float, float, float, float, float, float]:
         ax, ay, az = term(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz)
         bx, by, bz = term(j, i, P, -rx, -ry, -rz, r, h, wj, hx, hy, hz)
         return ax, ay, az, bx, by, bz
@@ -166,28 +197,37 @@ def both_ends_vector(term: Any) -> Any:
     return pair
 
 
-def both_ends_scalar(term: Any) -> Any:
+def both_ends_scalar(term: ScalarPairTerm) -> ScalarPairTermBoth:
     """The two-sided form of a one-sided scalar pair term."""
     term = as_compiled(term)
 
     @njit(inline="always")
-    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    def pair(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+    ) -> tuple[float, float]:
         return term(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz), term(j, i, P, -rx, -ry, -rz, r, h, wj, hx, hy, hz)
 
     return pair
 
 
 @njit(inline="always")
-def no_vector_pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+def no_vector_pair(
+    i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+    wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+) -> tuple[float, float, float, float, float, float]:
     return -0.0, -0.0, -0.0, -0.0, -0.0, -0.0
 
 
 @njit(inline="always")
-def no_scalar_pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+def no_scalar_pair(
+    i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+    wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+) -> tuple[float, float]:
     return -0.0, -0.0
 
 
-def sum_vector_pairs(pairs: Sequence[Any]) -> Any:
+def sum_vector_pairs(pairs: Sequence[VectorPairTermBoth]) -> VectorPairTermBoth:
     """One two-sided vector term: the sum of ``pairs``, or the no-op."""
     if not pairs:
         return no_vector_pair
@@ -197,7 +237,7 @@ def sum_vector_pairs(pairs: Sequence[Any]) -> Any:
     return total
 
 
-def sum_scalar_pairs(pairs: Sequence[Any]) -> Any:
+def sum_scalar_pairs(pairs: Sequence[ScalarPairTermBoth]) -> ScalarPairTermBoth:
     """One two-sided scalar term: the sum of ``pairs``, or the no-op."""
     if not pairs:
         return no_scalar_pair
@@ -207,9 +247,12 @@ def sum_scalar_pairs(pairs: Sequence[Any]) -> Any:
     return total
 
 
-def _add_vector_pairs(a: Any, b: Any) -> Any:
+def _add_vector_pairs(a: VectorPairTermBoth, b: VectorPairTermBoth) -> VectorPairTermBoth:
     @njit(inline="always")
-    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    def pair(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+    ) -> tuple[float, float, float, float, float, float]:
         a0, a1, a2, a3, a4, a5 = a(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
         b0, b1, b2, b3, b4, b5 = b(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
         return a0 + b0, a1 + b1, a2 + b2, a3 + b3, a4 + b4, a5 + b5
@@ -217,9 +260,12 @@ def _add_vector_pairs(a: Any, b: Any) -> Any:
     return pair
 
 
-def _add_scalar_pairs(a: Any, b: Any) -> Any:
+def _add_scalar_pairs(a: ScalarPairTermBoth, b: ScalarPairTermBoth) -> ScalarPairTermBoth:
     @njit(inline="always")
-    def pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    def pair(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+    ) -> tuple[float, float]:
         a0, a1 = a(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
         b0, b1 = b(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
         return a0 + b0, a1 + b1
@@ -227,11 +273,14 @@ def _add_scalar_pairs(a: Any, b: Any) -> Any:
     return pair
 
 
-def fluid_pairs_only_both(pair: Any, is_wall: Any) -> Any:
+def fluid_pairs_only_both(pair: VectorPairTermBoth, is_wall: IsWall) -> VectorPairTermBoth:
     """A two-sided vector term on fluid-fluid pairs, the no-op on any pair with a wall particle."""
 
     @njit(inline="always")
-    def fluid(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    def fluid(
+        i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+        wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+    ) -> tuple[float, float, float, float, float, float]:
         if is_wall(P, i) or is_wall(P, j):
             return -0.0, -0.0, -0.0, -0.0, -0.0, -0.0
         return pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
@@ -239,13 +288,16 @@ def fluid_pairs_only_both(pair: Any, is_wall: Any) -> Any:
     return fluid
 
 
-def both_ends_stress(stress: Any) -> Any:
+def both_ends_stress(stress: StressTerm) -> StressTermBoth:
     """The two-sided form of a stress term ``(ci tau_i + cj tau_j) . g``:
     ``(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz)`` gives the term for ``i``
     and ``stress(j, i, P, di, dj, hx, hy, hz)`` for ``j``."""
 
     @njit(inline="always")
-    def pair(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz):  # type: ignore[no-untyped-def]
+    def pair(
+        i: int, j: int, P: np.ndarray, ci: float, cj: float, gx: float, gy: float, gz: float,
+        di: float, dj: float, hx: float, hy: float, hz: float,
+    ) -> tuple[float, float, float, float, float, float]:
         ax, ay, az = stress(i, j, P, ci, cj, gx, gy, gz)
         bx, by, bz = stress(j, i, P, di, dj, hx, hy, hz)
         return ax, ay, az, bx, by, bz
@@ -254,5 +306,8 @@ def both_ends_stress(stress: Any) -> Any:
 
 
 @njit(inline="always")
-def no_stress_pair(i, j, P, ci, cj, gx, gy, gz, di, dj, hx, hy, hz):  # type: ignore[no-untyped-def]
+def no_stress_pair(
+    i: int, j: int, P: np.ndarray, ci: float, cj: float, gx: float, gy: float, gz: float,
+    di: float, dj: float, hx: float, hy: float, hz: float,
+) -> tuple[float, float, float, float, float, float]:
     return -0.0, -0.0, -0.0, -0.0, -0.0, -0.0

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -108,7 +108,7 @@ def _pair_signal(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, dim: i
 
 
 @functools.cache
-def _pair_signal_loop(dim: int, ox: int, ov: int) -> Any:
+def _pair_signal_loop(dim: int, ox: int, ov: int) -> Callable[[np.ndarray, np.ndarray, np.ndarray, float, float, float], float]:
     """The compiled pass of :func:`_pair_signal` for one dimension and layout (the sums
     over the dimensions unrolled). Each unordered pair is visited once (``j > i``: the
     signal is symmetric) and compared by ``|v_ij . r_ij| > m r_ij^2`` with the largest

@@ -1,9 +1,11 @@
-"""The contract plugins build on is typed, and mypy holds the formulations to it.
+"""The contract plugins build on is typed, and mypy holds the components to it.
 
 The modules of the contract (component bases, the compiled signatures as Protocols, the
-contexts, the registry and errors), the framework's formulation loop and the
-formulations built on them are checked by mypy (``[tool.mypy]`` in pyproject.toml).
-The rest of the package is not yet (docs/plugin-guide.md, "The public API").
+contexts, the registry and errors), the numerics the compiled functions meet (pair terms,
+pair loop, compiled kernel, integrators, time step, energy) and every component of the
+built-ins and of sphkit-extras are checked by mypy (``[tool.mypy]`` in pyproject.toml, with
+:data:`FLAGS`: every function annotated). The rest of the package is not yet
+(docs/plugin-guide.md, "The public API").
 """
 
 from __future__ import annotations
@@ -12,27 +14,51 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
-CHECKED = (
+#: What the suite asks of a checked module beyond pyproject.toml's settings: every function
+#: annotated, so that mypy checks its body and holds a compiled function to its Protocol;
+#: no ``# type: ignore`` that has nothing left to silence.
+FLAGS = ("--disallow-untyped-defs", "--disallow-incomplete-defs", "--warn-unused-ignores")
+
+CONTRACT = (
     "sphkit/components.py",
     "sphkit/context.py",
     "sphkit/hookspecs.py",
     "sphkit/registry.py",
     "sphkit/errors.py",
-    "sphkit/formloop.py",
-    "plugins/sphkit_builtins/formulations.py",
-    "plugins/sphkit_builtins/transport.py",
-    "plugins/sphkit_builtins/riemann.py",
-    "plugins/sphkit-extras/sphkit_extras/edac.py",
 )
+#: The numerics the compiled functions meet, and the engine modules that call them.
+NUMERICS = (
+    "sphkit/terms.py",
+    "sphkit/pairloop.py",
+    "sphkit/kernel_eval.py",
+    "sphkit/cores.py",
+    "sphkit/integrate.py",
+    "sphkit/timestep.py",
+    "sphkit/energy.py",
+    "sphkit/formloop.py",
+)
+COMPONENTS = tuple(
+    p.relative_to(ROOT).as_posix()
+    for folder in ("plugins/sphkit_builtins", "plugins/sphkit-extras/sphkit_extras")
+    for p in sorted((ROOT / folder).glob("*.py"))
+)
+CHECKED = CONTRACT + NUMERICS + COMPONENTS
 
 
-def test_the_contract_and_the_formulations_pass_mypy():
-    out = subprocess.run(
-        [sys.executable, "-m", "mypy", "--no-error-summary", *CHECKED],
+def mypy(*paths: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "mypy", "--no-error-summary", *FLAGS, *map(str, paths)],
         cwd=ROOT, capture_output=True, text=True, timeout=600,
     )
+
+
+def test_the_contract_the_numerics_and_the_components_pass_mypy():
+    assert len(COMPONENTS) > 20  # the built-ins and the extras were found
+    out = mypy(*CHECKED)
     assert out.returncode == 0, out.stdout + out.stderr
 
 
@@ -41,14 +67,70 @@ def test_mypy_sees_a_wrong_signature(tmp_path):
     bad = tmp_path / "bad_formulation.py"
     bad.write_text(
         "from sphkit.components import Physics\n\n"
-        "def pair(P, i):  # two arguments: the contract wants (P, i, j, q)\n"
-        "    return (0.0,)\n\n"
-        "def typed_pair(P: object, i: int) -> tuple[float, ...]:\n"
+        "def typed_pair(P: object, i: int) -> tuple[float, ...]:  # the contract wants (P, i, j, q)\n"
         "    return (0.0,)\n\n"
         "physics = Physics(pair=typed_pair)\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-m", "mypy", "--no-error-summary", str(bad)],
-        cwd=ROOT, capture_output=True, text=True, timeout=600,
-    )
+    out = mypy(bad)
     assert out.returncode != 0 and "PairBody" in out.stdout, out.stdout
+
+
+#: Components whose compiled function does not fit its Protocol, and the Protocol mypy names.
+WRONG_SIGNATURES = {
+    "ShapeFunction": '''
+from sphkit.components import Kernel, ShapeFunction
+
+
+def w(q: float, h: float) -> float:  # two arguments: the contract wants w(q)
+    return 1.0 - q
+
+
+class Bad(Kernel):
+    name = "bad"
+
+    def shape_functions(self, dim: int) -> tuple[ShapeFunction, ShapeFunction]:
+        return w, w
+''',
+    "VectorPairTerm": '''
+import numpy as np
+
+from sphkit.components import PairViscosity, VectorPairTerm
+from sphkit.context import CompileContext
+
+
+class Bad(PairViscosity):
+    name = "bad"
+
+    def compile_pair(self, ctx: CompileContext) -> VectorPairTerm:
+        def accel(i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float) -> tuple[float, float, float]:
+            return 0.0, 0.0, 0.0  # no kernel value or gradient: the contract wants 12 arguments
+
+        return accel
+''',
+    "StressFunction": '''
+import numpy as np
+
+from sphkit.components import StressFunction, StressViscosity
+from sphkit.context import CompileContext
+
+
+class Bad(StressViscosity):
+    name = "bad"
+
+    def compile_stress(self, ctx: CompileContext) -> StressFunction:
+        def stress(gradv: np.ndarray, rho: float) -> np.ndarray:  # returns tau: the contract fills it
+            return gradv
+
+        return stress
+''',
+}
+
+
+@pytest.mark.parametrize("protocol", sorted(WRONG_SIGNATURES))
+def test_mypy_sees_a_component_with_a_wrong_compiled_signature(tmp_path, protocol):
+    """A kernel, a pair viscosity and a stress viscosity whose compiled functions break the
+    contract are mypy errors naming the Protocol they break."""
+    bad = tmp_path / f"bad_{protocol.lower()}.py"
+    bad.write_text(WRONG_SIGNATURES[protocol])
+    out = mypy(bad)
+    assert out.returncode != 0 and protocol in out.stdout, out.stdout

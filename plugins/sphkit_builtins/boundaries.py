@@ -5,14 +5,28 @@ repulsive-force wall of Monaghan & Kajtar (2009), and gravity."""
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import BodyForce, Fields, FieldSpec, ForceBoundary, ParticleBoundary
+from sphkit.components import (
+    BodyForce,
+    EosState,
+    Fields,
+    FieldSpec,
+    ForceBoundary,
+    MarkerForce,
+    MarkerPotential,
+    ParticleBoundary,
+    PostStepFunction,
+    WallStateFunction,
+)
 from sphkit.jit import njit, njit_parallel, prange
+
+if TYPE_CHECKING:
+    from sphkit.context import CompileContext
 
 
 class DynamicBoundaryParams(ParamsModel):
@@ -43,19 +57,20 @@ class DynamicBoundary(ParticleBoundary):
     description = "Dynamic boundary particles: fixed wall particles with density from continuity"
     reference = "Crespo, Gómez-Gesteira & Dalrymple (2007), CMC 5, 173, doi:10.3970/cmc.2007.005.173"
     Params = DynamicBoundaryParams
+    params: DynamicBoundaryParams
 
     def fields(self, dim: int) -> Fields:
         if not self.params.density_floor:
             return Fields()
         return Fields(reads=("rho", "kind"), writes=("rho",))
 
-    def post_step(self, ctx):
+    def post_step(self, ctx: CompileContext) -> PostStepFunction | None:
         if not self.params.density_floor:
             return None
         orho, is_wall = ctx.off("rho"), ctx.is_wall
         rho0 = float(ctx.rho0)
 
-        def fix(P):
+        def fix(P: np.ndarray) -> None:
             for i in range(P.shape[0]):
                 if is_wall(P, i) and P[i, orho] < rho0:
                     P[i, orho] = rho0
@@ -165,14 +180,14 @@ class GeneralisedWall(ParticleBoundary):
     def post_step_fields(self, dim: int) -> Fields:
         return Fields(reads=("kind", "xwall"), writes=("x",))
 
-    def post_step(self, ctx):  # type: ignore[no-untyped-def]
+    def post_step(self, ctx: CompileContext) -> PostStepFunction:
         """The wall particles back at their places. An integrator moves a particle with
         its velocity less the position rate's deficit, taken at the step's evaluation;
         a wall particle's velocity changes between evaluations (it is the fluid's,
         reflected), so the two no longer cancel and the wall would creep."""
         ox, oxw, dim, is_wall = ctx.off("x"), ctx.off("xwall"), ctx.dim, ctx.is_wall
 
-        def anchor(P):  # type: ignore[no-untyped-def]
+        def anchor(P: np.ndarray) -> None:
             for i in range(P.shape[0]):
                 if is_wall(P, i):
                     for a in range(dim):
@@ -183,7 +198,9 @@ class GeneralisedWall(ParticleBoundary):
     def slip(self) -> Literal["no_slip", "free_slip"]:
         return "free_slip" if self.params.velocity == "free_slip" else "no_slip"
 
-    def compile_wall_state(self, ctx, gravity, eos_state):  # type: ignore[no-untyped-def]
+    def compile_wall_state(
+        self, ctx: CompileContext, gravity: tuple[float, float, float], eos_state: EosState
+    ) -> WallStateFunction:
         gx, gy, gz = (float(a) for a in gravity)
         dim, cut = ctx.dim, ctx.cut
         value, separation, is_wall = ctx.kernel.value, ctx.separation, ctx.is_wall
@@ -196,7 +213,7 @@ class GeneralisedWall(ParticleBoundary):
         p_rest = float(eos_state(rho0)[0])
 
         @njit(inline="always")
-        def density_at(p, rho):  # type: ignore[no-untyped-def]
+        def density_at(p: float, rho: float) -> float:
             """The EOS's inverse at ``p`` by Newton's method from ``rho`` (dp/drho = c^2)."""
             for _ in range(steps):
                 q, c = eos_state(rho)
@@ -211,7 +228,7 @@ class GeneralisedWall(ParticleBoundary):
             return rho
 
         @njit_parallel
-        def from_fluid(P, offsets, indices, h):  # type: ignore[no-untyped-def]
+        def from_fluid(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float) -> None:
             for i in prange(P.shape[0]):
                 if not is_wall(P, i):
                     continue
@@ -317,7 +334,7 @@ class GeneralisedWall(ParticleBoundary):
                         P[i, ov + a] = 2.0 * P[i, ovw + a] - sv[a]
 
         @njit_parallel
-        def deeper(P, offsets, indices, h):  # type: ignore[no-untyped-def]
+        def deeper(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float) -> None:
             """Wall particles without a fit (too deep for fluid neighbours, or singular)
             continue the fluid with the kernel-weighted mean gradient of the wall
             neighbours that have one, so every row the kernel reaches is on the line."""
@@ -345,7 +362,7 @@ class GeneralisedWall(ParticleBoundary):
                         va += grad[a * dim + c] / sw * P[i, oe + c]
                     P[i, ov + a] = va
 
-        def update(P, offsets, indices, h):  # type: ignore[no-untyped-def]
+        def update(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, h: float) -> None:
             from_fluid(P, offsets, indices, h)
             if mode == 1:
                 deeper(P, offsets, indices, h)
@@ -428,14 +445,16 @@ class RepulsiveWall(ForceBoundary):
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("v",)) if self.params.damping > 0.0 else Fields()
 
-    def compile_force(self, ctx):
+    def compile_force(self, ctx: CompileContext) -> MarkerForce:
         K = float(self.params.strength) * float(ctx.c0) ** 2
         damped = self.params.damping > 0.0
         zeta_c0 = float(self.params.damping) * float(ctx.c0)
         dim = ctx.dim
         om, ov = ctx.off("m"), ctx.off("v")
 
-        def accel(i, k, P, rx, ry, rz, r, h, W):
+        def accel(
+            i: int, k: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, W: np.ndarray
+        ) -> tuple[float, float, float]:
             q = r / (2.0 * h)
             if q >= 1.0 or r <= 0.0:
                 return 0.0, 0.0, 0.0
@@ -456,7 +475,7 @@ class RepulsiveWall(ForceBoundary):
 
         return accel
 
-    def potential(self, ctx):
+    def potential(self, ctx: CompileContext) -> MarkerPotential:
         """``phi = A [-ln q - 13/12 + 3 q^2 - 8/3 q^3 + 3/4 q^4]`` for ``q = r/2h < 1``, with
         ``A = K/beta 2 m_k/(m_i + m_k)``: the integral of the force magnitude from ``r`` to
         ``2h``, since ``(1 + 3q)(1 - q)^3 / q = 1/q - 6q + 8q^2 - 3q^3``."""
@@ -464,7 +483,7 @@ class RepulsiveWall(ForceBoundary):
         dim = ctx.dim
         om = ctx.off("m")
 
-        def phi(i, k, P, r, h, W):
+        def phi(i: int, k: int, P: np.ndarray, r: float, h: float, W: np.ndarray) -> float:
             q = r / (2.0 * h)
             if q >= 1.0 or r <= 0.0:
                 return 0.0
@@ -491,6 +510,7 @@ class Gravity(BodyForce):
     description = "Uniform gravity"
     reference = "e.g. Monaghan (1994), J. Comput. Phys. 110, 399, doi:10.1006/jcph.1994.1034"
     Params = GravityParams
+    params: GravityParams
 
     def acceleration(self, dim: int) -> tuple[float, ...]:
         return tuple(float(a) for a in self.params.g)

@@ -8,13 +8,14 @@ from collections.abc import Mapping
 from functools import lru_cache
 from itertools import combinations_with_replacement
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
 from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, Walls
+from sphkit.scene import ReportHints, SceneSetup, StateView, Walls
 from sphkit_builtins.tanks import lattice_block
 
 GHIA_REFERENCE = "Ghia, Ghia & Shin (1982), J. Comput. Phys. 48, 387, doi:10.1016/0021-9991(82)90058-4"
@@ -431,8 +432,9 @@ class CavityProfiles(Metric):
     params: CavityProfilesParams
     examples = ({}, {"radius": 2.5, "steady_window": 0.2})
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         probes = centreline_probes(setup)
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(t)
         U, L = float(ref["U"]), float(ref["size"])
         u_at, v_at = probes["u_index"], probes["v_index"]
@@ -448,7 +450,7 @@ class CavityProfiles(Metric):
         out.update({f"v_k{k:02d}": float(val) for k, val in zip(v_at, v)})
         return out
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         if not series:
             return {}
         last = series[-1]
@@ -460,6 +462,7 @@ class CavityProfiles(Metric):
         out["ke_change"] = float((ke[-1] - ke[before]) / ke[-1]) if t[-1] > t[0] and ke[-1] > 0.0 else math.nan
         # the profiles averaged over the last average_window L/U: the steady flow's, without
         # the particle noise of one instant (a measure that can converge)
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(t[-1])
         window = self.params.average_window * float(ref["size"]) / float(ref["U"])
         rows = [r for r in series if r["t"] >= t[-1] - window - 1e-9 * max(window, 1.0)]

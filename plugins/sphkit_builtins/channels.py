@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
 from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, Walls
+from sphkit.scene import ReportHints, SceneSetup, StateView, Walls
 from sphkit_builtins.tanks import lattice_block
 
 MORRIS_1997 = "Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214, doi:10.1006/jcph.1997.5776"
@@ -545,7 +545,8 @@ class ChannelProfile(Metric):
     Params = ChannelProfileParams
     params: ChannelProfileParams
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(t)
         u_ref, L = ref["u_ref"], ref["width"]
         y, u = view.x[:, 1], view.v[:, 0]
@@ -561,9 +562,10 @@ class ChannelProfile(Metric):
             "u_bulk": float(u.mean()) / u_ref,
         }
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         if not series:
             return {}
+        assert setup.reference is not None  # the scenes of this metric have one
         viscous_time = setup.reference(0.0)["viscous_time"]
         last = series[-1]
         start = self.params.settle_time * viscous_time * (1.0 - 1e-9)

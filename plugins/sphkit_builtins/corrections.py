@@ -6,20 +6,34 @@ These are the corrections of Mosqueira et al. (2002), eqs. (10)-(14).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.chain import MomentCorrection
 from sphkit.components import (
+    CorrectionAccumulate,
+    CorrectionApply,
+    CorrectionFinalize,
+    CorrectionFromMoments,
     DensityTerm,
     Fields,
     FieldSpec,
     KernelCorrection,
+    ScalarPairTerm,
     StateCorrection,
+    StateFunction,
+    VectorPairTerm,
+    VectorPairTermBoth,
     VelocityFilter,
 )
 from sphkit.jit import njit_parallel, prange
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from sphkit.context import CompileContext
 
 
 class KernelRenormalisation(KernelCorrection, MomentCorrection):
@@ -49,10 +63,10 @@ class KernelRenormalisation(KernelCorrection, MomentCorrection):
     def data_width(self, dim: int) -> int:
         return 1 + dim
 
-    def compile(self, dim: int, offset: int):
+    def compile(self, dim: int, offset: int) -> tuple[CorrectionAccumulate, CorrectionFinalize, CorrectionApply]:
         o = offset
 
-        def accumulate(acc, w, gx, gy, gz, dx, dy, dz, vj):
+        def accumulate(acc: np.ndarray, w: float, gx: float, gy: float, gz: float, dx: float, dy: float, dz: float, vj: float) -> None:
             acc[0] += vj * w
             acc[1] += vj * gx
             if dim > 1:
@@ -60,14 +74,14 @@ class KernelRenormalisation(KernelCorrection, MomentCorrection):
             if dim > 2:
                 acc[3] += vj * gz
 
-        def finalize(acc, kd, i):
+        def finalize(acc: np.ndarray, kd: np.ndarray, i: int) -> int:
             inv = 1.0 / acc[0]
             kd[i, o] = inv
             for a in range(dim):
                 kd[i, o + 1 + a] = acc[1 + a] * inv
             return 0
 
-        def apply(kd, i, w, gx, gy, gz):
+        def apply(kd: np.ndarray, i: int, w: float, gx: float, gy: float, gz: float) -> tuple[float, float, float, float]:
             inv = kd[i, o]
             ws = w * inv
             gx = gx * inv - ws * kd[i, o + 1]
@@ -79,8 +93,8 @@ class KernelRenormalisation(KernelCorrection, MomentCorrection):
 
         return accumulate, finalize, apply
 
-    def compile_moments(self, dim: int):
-        def from_moments(acc, mom):
+    def compile_moments(self, dim: int) -> CorrectionFromMoments:
+        def from_moments(acc: np.ndarray, mom: np.ndarray) -> None:
             for a in range(1 + dim):
                 acc[a] = mom[a]  # s and g
 
@@ -132,17 +146,18 @@ class GradientCorrection(KernelCorrection, MomentCorrection):
         "Mosqueira et al. (2002), eqs. (13)-(14)"
     )
     Params = GradientCorrectionParams
+    params: GradientCorrectionParams
     consistency_order = 1
     requires_before = ("kernel_renormalisation",)
 
     def data_width(self, dim: int) -> int:
         return dim * dim
 
-    def compile(self, dim: int, offset: int):
+    def compile(self, dim: int, offset: int) -> tuple[CorrectionAccumulate, CorrectionFinalize, CorrectionApply]:
         o = offset
         min_rcond = float(self.params.min_rcond)
 
-        def accumulate(acc, w, gx, gy, gz, dx, dy, dz, vj):
+        def accumulate(acc: np.ndarray, w: float, gx: float, gy: float, gz: float, dx: float, dy: float, dz: float, vj: float) -> None:
             # M[a, b] += V_j g_a (r_j - r_i)_b, row-major
             acc[0] += vj * gx * dx
             if dim == 2:
@@ -161,7 +176,7 @@ class GradientCorrection(KernelCorrection, MomentCorrection):
 
         finalize = _make_inverse(dim, o, min_rcond)
 
-        def apply(kd, i, w, gx, gy, gz):
+        def apply(kd: np.ndarray, i: int, w: float, gx: float, gy: float, gz: float) -> tuple[float, float, float, float]:
             if dim == 1:
                 return w, kd[i, o] * gx, gy, gz
             if dim == 2:
@@ -175,8 +190,8 @@ class GradientCorrection(KernelCorrection, MomentCorrection):
 
         return accumulate, finalize, apply
 
-    def compile_moments(self, dim: int):
-        def from_moments(acc, mom):
+    def compile_moments(self, dim: int) -> CorrectionFromMoments:
+        def from_moments(acc: np.ndarray, mom: np.ndarray) -> None:
             for a in range(dim):
                 for b in range(dim):
                     acc[a * dim + b] = mom[4 + 3 * a + b]  # M = A
@@ -184,10 +199,10 @@ class GradientCorrection(KernelCorrection, MomentCorrection):
         return from_moments
 
 
-def _make_inverse(dim: int, o: int, min_rcond: float):
+def _make_inverse(dim: int, o: int, min_rcond: float) -> CorrectionFinalize:
     """``finalize`` for the gradient correction: invert M with a condition check."""
 
-    def finalize(acc, kd, i):
+    def finalize(acc: np.ndarray, kd: np.ndarray, i: int) -> int:
         # the adjugate is written straight into kd[i, o:], then scaled by 1/det (no scratch array)
         n = dim * dim
         if dim == 1:
@@ -260,13 +275,16 @@ class XSPH(VelocityFilter):
         "Monaghan (1994), J. Comput. Phys. 110, 399-406, doi:10.1006/jcph.1994.1034"
     )
     Params = XSPHParams
+    params: XSPHParams
 
-    def compile(self, ctx):
+    def compile(self, ctx: CompileContext) -> VectorPairTerm:
         eps = float(self.params.eps)
         dim = ctx.dim
         ov, om, orho = ctx.off("v"), ctx.off("m"), ctx.off("rho")
 
-        def delta(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):
+        def delta(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+        ) -> tuple[float, float, float]:
             f = eps * P[j, om] * w / (0.5 * (P[i, orho] + P[j, orho]))
             dx = f * (P[j, ov] - P[i, ov])
             dy = f * (P[j, ov + 1] - P[i, ov + 1]) if dim > 1 else 0.0
@@ -275,13 +293,16 @@ class XSPH(VelocityFilter):
 
         return delta
 
-    def compile_both(self, ctx):
+    def compile_both(self, ctx: CompileContext) -> VectorPairTermBoth:
         """Both ends of a pair at once (one division by the mean density, shared)."""
         eps = float(self.params.eps)
         dim = ctx.dim
         ov, om, orho = ctx.off("v"), ctx.off("m"), ctx.off("rho")
 
-        def delta(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):
+        def delta(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+            wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+        ) -> tuple[float, float, float, float, float, float]:
             # the same expression as Monaghan's viscosity, so that a scheme with both divides once
             f = eps * (1.0 / (0.5 * (P[i, orho] + P[j, orho])))
             fi = f * P[j, om] * wi
@@ -323,16 +344,19 @@ class DensityDiffusion(DensityTerm):
     description = "Molteni-Colagrossi density diffusion (delta-SPH)"
     reference = "Molteni & Colagrossi (2009), Comput. Phys. Commun. 180, 861, doi:10.1016/j.cpc.2008.12.004"
     Params = DensityDiffusionParams
+    params: DensityDiffusionParams
 
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("x", "rho", "m", "kind"))
 
-    def compile(self, ctx):
+    def compile(self, ctx: CompileContext) -> ScalarPairTerm:
         coef = 2.0 * float(self.params.delta) * float(ctx.c0)
         orho, om = ctx.off("rho"), ctx.off("m")
         is_wall = ctx.is_wall
 
-        def term(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):
+        def term(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+        ) -> float:
             if is_wall(P, i) or is_wall(P, j):
                 return 0.0
             # (r_j - r_i) . G = -(r_ij . G)
@@ -370,12 +394,12 @@ class ShepardReinit(StateCorrection):
             adds=(FieldSpec("rho_shepard", description="Shepard-filtered density, before it replaces rho [kg/m^dim]"),),
         )
 
-    def compile(self, ctx):
+    def compile(self, ctx: CompileContext) -> StateFunction:
         value, separation, is_wall = ctx.kernel.value, ctx.separation, ctx.is_wall
         orho, om, os_ = ctx.off("rho"), ctx.off("m"), ctx.off("rho_shepard")
 
         @njit_parallel
-        def apply(P, offsets, indices, kd, h):
+        def apply(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> None:
             n = P.shape[0]
             for i in prange(n):
                 num = 0.0

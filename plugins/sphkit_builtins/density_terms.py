@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
-from sphkit.components import DensityTerm, Fields
+from sphkit.components import DensityTerm, Fields, ScalarPairTerm
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from sphkit.context import CompileContext
 
 
 class HydrostaticDensityDiffusionParams(ParamsModel):
@@ -61,7 +68,7 @@ class HydrostaticDensityDiffusion(DensityTerm):
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("x", "rho", "m", "kind"))
 
-    def compile(self, ctx):
+    def compile(self, ctx: CompileContext) -> ScalarPairTerm:
         g = tuple(float(a) for a in self.params.g) + (0.0, 0.0, 0.0)
         if len(self.params.g) != ctx.dim:
             raise ConfigError(
@@ -80,7 +87,10 @@ class HydrostaticDensityDiffusion(DensityTerm):
         orho, om = ctx.off("rho"), ctx.off("m")
         is_wall = ctx.is_wall
 
-        def term(i, j, P, rx, ry, rz, r, h, w, gx_, gy_, gz_):
+        def term(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float,
+            gx_: float, gy_: float, gz_: float,
+        ) -> float:
             if is_wall(P, i) or (fluid_only and is_wall(P, j)):
                 return 0.0
             # r_j - r_i = -(rx, ry, rz)

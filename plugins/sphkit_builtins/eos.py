@@ -8,7 +8,6 @@ reference density ``rho0`` comes from the scene, so it is stated once.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 from pydantic import ConfigDict, Field, model_validator
@@ -21,8 +20,7 @@ from sphkit import (
     Registry,
     hookimpl,
 )
-
-ScalarFunction = Callable[[float], float]
+from sphkit.components import DensityFunction, EosState
 
 
 def _check_reference_density(eos: str, rho0: float) -> float:
@@ -139,7 +137,7 @@ class Tait(EquationOfState):
             self.reference_sound_speed(rho0), 0.5 * (gamma - 1.0),
         )
 
-    def functions(self, rho0: float) -> tuple[ScalarFunction, ScalarFunction]:
+    def functions(self, rho0: float) -> tuple[DensityFunction, DensityFunction]:
         rho0, stiffness, gamma, p_background, inv_rho0, c0, half_gamma_minus_one = self._constants(rho0)
 
         def pressure(rho: float) -> float:
@@ -150,7 +148,7 @@ class Tait(EquationOfState):
 
         return pressure, sound_speed
 
-    def state_function(self, rho0: float):
+    def state_function(self, rho0: float) -> EosState:
         """``(p, c)`` in one function. For an integer ``gamma`` (7 for water) without
         transcendental functions: ``x^gamma - 1 = u sum_k C(gamma, k) u^(k-1)`` with
         ``u = x - 1`` by Horner's rule, free of cancellation for small compressions as
@@ -182,7 +180,7 @@ class Tait(EquationOfState):
 
         return state
 
-    def internal_energy(self, rho0: float) -> ScalarFunction:
+    def internal_energy(self, rho0: float) -> DensityFunction:
         """``e(rho) = B/rho0 [x^(g-1)/(g-1) + 1/x - g/(g-1)] + p_b (1/rho0 - 1/rho)`` with
         ``x = rho/rho0``, ``g = gamma`` (``B/rho0 [ln x + 1/x - 1]`` for ``gamma = 1``),
         evaluated as ``expm1((g-1) log1p(u))/(g-1) - u/(1+u)`` with ``u = x - 1`` so that the
@@ -250,7 +248,7 @@ class Linear(EquationOfState):
     def background_pressure(self, rho0: float) -> float:
         return self.params.background_pressure
 
-    def functions(self, rho0: float) -> tuple[ScalarFunction, ScalarFunction]:
+    def functions(self, rho0: float) -> tuple[DensityFunction, DensityFunction]:
         rho0 = _check_reference_density(self.name, rho0)
         c0 = self.params.c0
         c0_squared = c0 * c0
@@ -264,7 +262,7 @@ class Linear(EquationOfState):
 
         return pressure, sound_speed
 
-    def internal_energy(self, rho0: float) -> ScalarFunction:
+    def internal_energy(self, rho0: float) -> DensityFunction:
         """``e(rho) = c0^2 [ln x + 1/x - 1] + p_b (1/rho0 - 1/rho)`` with ``x = rho/rho0``."""
         rho0 = _check_reference_density(self.name, rho0)
         c0_squared = self.params.c0**2

@@ -66,6 +66,7 @@ class LocalExecutor(Executor):
     description = "this machine: a pool of worker processes, one per core by default"
     reference = "Python concurrent.futures.ProcessPoolExecutor"
     Params = LocalParams
+    params: LocalParams
 
     def open(self, emit: Emit, plugins: Sequence[str] = (), n_tasks: int = 1) -> ExecutorSession:
         workers = self.params.workers or os.cpu_count() or 1
@@ -234,14 +235,14 @@ class DaskSession(ExecutorSession):
                 self.emit(CaseEvent("finished", task.case_id, result=result))
             else:
                 try:
-                    exc = future.exception()
+                    failure = future.exception()
                 except Exception as error:  # noqa: BLE001 - e.g. cancelled
-                    exc = error
-                if isinstance(exc, SphkitError):
-                    raise exc
+                    failure = error
+                if isinstance(failure, SphkitError):
+                    raise failure
                 if future.status == "cancelled" or self.client.status not in ("running", "connecting"):
-                    raise self._lost(exc)
-                self.emit(CaseEvent("lost", task.case_id, reason=f"the Dask task failed: {type(exc).__name__}: {exc}"))
+                    raise self._lost(failure)
+                self.emit(CaseEvent("lost", task.case_id, reason=f"the Dask task failed: {type(failure).__name__}: {failure}"))
 
     def _lost(self, exc: BaseException | None) -> ExecutorLost:
         why = f" ({type(exc).__name__}: {exc})" if exc is not None and str(exc) else ""
@@ -290,6 +291,7 @@ class DaskExecutor(Executor):
     description = "a dask.distributed cluster, the one at --address or a local one"
     reference = "Rocklin (2015), Dask: parallel computation with blocked algorithms and task scheduling, SciPy"
     Params = DaskParams
+    params: DaskParams
 
     def open(self, emit: Emit, plugins: Sequence[str] = (), n_tasks: int = 1) -> ExecutorSession:
         return DaskSession(emit, self.params, plugins, n_tasks)

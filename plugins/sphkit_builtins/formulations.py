@@ -20,14 +20,17 @@ volume weights with ``(p_i + p_j)/(rho_i rho_j)``. Each formulation's
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Equations, FieldSpec, Fields, Formulation, Physics, Sum
-from sphkit.context import FormulationContext
+from sphkit.context import FormulationContext, Pair
 from sphkit.jit import njit
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 class SymmetricParams(ParamsModel):
@@ -154,7 +157,7 @@ class Symmetric(Formulation):
         dim = ctx.dim
 
         @njit(inline="always")
-        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+        def pair(P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]:
             # gamma_ij seen from i (c) and from j (e); the continuity equation's gradient (u, w)
             cx, cy, cz, ex, ey, ez = momentum_gradient(q)
             ux, uy, uz, wx, wy, wz = continuity_gradient(q)
@@ -180,13 +183,13 @@ class Symmetric(Formulation):
             return to_i + to_j
 
         @njit(inline="always")
-        def prepare(P, i):  # type: ignore[no-untyped-def]
+        def prepare(P: np.ndarray, i: int) -> None:
             # p/rho^2 and m/rho of every particle once, not once per pair
             P[i, opr] = P[i, op] / (P[i, orho] * P[i, orho])
             P[i, ovol] = P[i, om] / P[i, orho]
 
         @njit(inline="always")
-        def finish(P, i, s):  # type: ignore[no-untyped-def]
+        def finish(P: np.ndarray, i: int, s: np.ndarray) -> None:
             if by_volume:
                 s[drho] = P[i, orho] * s[drho]
 
@@ -266,7 +269,7 @@ class StressDivergence(Formulation):
         drho = ctx.slot("drho")
 
         @njit(inline="always")
-        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+        def pair(P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]:
             # i: -(V_j/rho_i) sigma_j G_ji with sigma = -p I (the stress tau is the framework's)
             fi = -P[j, ovol] / P[i, orho]
             fj = -P[i, ovol] / P[j, orho]
@@ -277,16 +280,16 @@ class StressDivergence(Formulation):
             return to_i + to_j
 
         @njit(inline="always")
-        def stress_weights(P, i, j):  # type: ignore[no-untyped-def]
+        def stress_weights(P: np.ndarray, i: int, j: int) -> tuple[float, float]:
             return 0.0, P[j, ovol] / P[i, orho]
 
         @njit(inline="always")
-        def prepare(P, i):  # type: ignore[no-untyped-def]
+        def prepare(P: np.ndarray, i: int) -> None:
             # the volume m/rho of every particle once, not once per pair
             P[i, ovol] = P[i, om] / P[i, orho]
 
         @njit(inline="always")
-        def finish(P, i, s):  # type: ignore[no-untyped-def]
+        def finish(P: np.ndarray, i: int, s: np.ndarray) -> None:
             # drho_i/dt = -rho_i tr(grad v)_i
             div = 0.0
             for a in range(dim):

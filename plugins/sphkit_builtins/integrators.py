@@ -86,7 +86,9 @@ class _PredictorCorrectorStepper:
 
 
 @njit_particles
-def _half_step(P, y0, R, delta, half, dim, ne):
+def _half_step(
+    P: np.ndarray, y0: np.ndarray, R: np.ndarray, delta: np.ndarray, half: float, dim: int, ne: int
+) -> None:
     """Half a step from ``y0``: positions with the velocity (plus the filter's
     ``delta``), the other evolved fields with the rates ``R`` (the predictor of
     the predictor-corrector and of the symplectic scheme)."""
@@ -98,7 +100,7 @@ def _half_step(P, y0, R, delta, half, dim, ne):
 
 
 @njit_particles
-def _pc_final(P, y0, R, delta, dt, dim, ne):
+def _pc_final(P: np.ndarray, y0: np.ndarray, R: np.ndarray, delta: np.ndarray, dt: float, dim: int, ne: int) -> None:
     for i in prange(P.shape[0]):
         for a in range(dim):
             v_half = y0[i, dim + a] + 0.5 * dt * R[i, dim + a]
@@ -191,7 +193,7 @@ class _SymplecticStepper:
 
 
 @njit_particles
-def _sym_correct(P, y0, R, delta, dt, dim, ne):
+def _sym_correct(P: np.ndarray, y0: np.ndarray, R: np.ndarray, delta: np.ndarray, dt: float, dim: int, ne: int) -> None:
     for i in prange(P.shape[0]):
         for a in range(dim):
             v1 = y0[i, dim + a] + dt * R[i, dim + a]

@@ -9,11 +9,9 @@ module supplies the dimensionless shape ``w(q)``, its derivative ``dw/dq``
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 from sphkit import Kernel, Registry, hookimpl
-
-ShapeFunction = Callable[[float], float]
+from sphkit.components import ShapeFunction
 
 # -- cubic spline (M4) ----------------------------------------------------------
 

@@ -4,6 +4,7 @@ momentum, density range."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,6 +13,9 @@ from pydantic import Field
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Metric
 from sphkit.jit import njit
+
+if TYPE_CHECKING:
+    from sphkit.scene import SceneSetup, StateView
 
 
 def _semi_axes_extent(x: np.ndarray) -> tuple[float, float]:
@@ -72,12 +76,13 @@ class SemiAxes(Metric):
     description = "Drop semi-axes from extents and from a second-moment ellipse fit; their errors against the exact solution"
     reference = "Monaghan (1994), J. Comput. Phys. 110, 399, doi:10.1006/jcph.1994.1034; Mosqueira et al. (2002), section 5"
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         a, b = _semi_axes_extent(view.x)
         af, bf, angle = _ellipse_fit(view.x, view.m)
         out = {"a": a, "b": b, "ab": a * b, "a_fit": af, "b_fit": bf, "ab_fit": af * bf, "fit_angle": angle}
-        ref = setup.reference(t) if setup.reference is not None else {}
-        if "a_exact" in ref and "b_exact" in ref:
+        reference = setup.reference
+        ref = reference(t) if reference is not None else {}
+        if reference is not None and "a_exact" in ref and "b_exact" in ref:
             ae, be = ref["a_exact"], ref["b_exact"]
             out.update(
                 a_exact=ae,
@@ -91,11 +96,11 @@ class SemiAxes(Metric):
             )
             init = view.initial or view
             af0, bf0, _ = _ellipse_fit(init.x, init.m)
-            ref0 = setup.reference(0.0)
+            ref0 = reference(0.0)
             out["ab_error_fit_rel"] = (af * bf / (ae * be)) / (af0 * bf0 / (ref0["a_exact"] * ref0["b_exact"])) - 1.0
         return out
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         a0, b0 = _semi_axes_extent(setup.x)
         af0, bf0, _ = _ellipse_fit(setup.x, setup.m)
         out = {"a0": a0, "b0": b0, "a0_fit": af0, "b0_fit": bf0}
@@ -159,7 +164,7 @@ class LagrangianMap(Metric):
     #: Error columns that ``summarise`` gives the window maximum and RMS of.
     WINDOW = ("ab_error_map", "ab_error_map_net", "aspect_error_map", "volume_change")
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         init = view.initial or view
         A, _, rest = affine_map(init.x, view.x)
         U, sig, _ = np.linalg.svd(A)
@@ -192,7 +197,7 @@ class LagrangianMap(Metric):
             )
         return out
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         return window_summary(series, self.WINDOW)
 
 
@@ -246,16 +251,17 @@ class ParticleNoise(Metric):
     description = "Kinetic energy of the velocity's deviation from its local linear fit, as a fraction of the total"
     reference = "sphkit's diagnostic; the linear fit is moving least squares (Lancaster & Salkauskas 1981, doi:10.1090/S0025-5718-1981-0616367-1)"
     Params = ParticleNoiseParams
+    params: ParticleNoiseParams
     examples = ({}, {"support": 2.0})
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         vs = smoothed_velocity(view.x, view.v, setup.spacing * float(self.params.support), setup.periods[: view.dim])
         dev = view.v - vs
         total = float(np.sum(view.m * np.sum(view.v * view.v, axis=1)))
         noise = float(np.sum(view.m * np.sum(dev * dev, axis=1)))
         return {"noise_fraction": noise / total if total > 0.0 else 0.0}
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         vals = [r["noise_fraction"] for r in series if "noise_fraction" in r and math.isfinite(r["noise_fraction"])]
         if not vals:
             return {}
@@ -263,7 +269,9 @@ class ParticleNoise(Metric):
 
 
 @njit
-def _fit_moments(n, pairs, y, v, per, radius):  # type: ignore[no-untyped-def]
+def _fit_moments(
+    n: int, pairs: np.ndarray, y: np.ndarray, v: np.ndarray, per: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The weighted moments of the local linear fit, summed over each listed pair (both
     ways) and each particle with itself: ``M [n, dim+1, dim+1]`` of the basis ``(1, d/r)``
     and ``rhs [n, dim+1, dim]`` of the basis times the neighbour's velocity, with the
@@ -299,7 +307,7 @@ def _fit_moments(n, pairs, y, v, per, radius):  # type: ignore[no-untyped-def]
 
 
 @njit
-def _fit_values(M, rhs):  # type: ignore[no-untyped-def]
+def _fit_values(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """The fitted value at each particle: the first row of ``M^-1 rhs`` (Gaussian
     elimination with partial pivoting). An ill-conditioned fit (too few or collinear
     neighbours: a pivot below 1e-9 of ``M00``, the moments of a full neighbourhood being
@@ -371,7 +379,7 @@ class KineticEnergy(Metric):
     description = "Total kinetic energy"
     reference = "e.g. Monaghan (2005), Rep. Prog. Phys. 68, 1703, doi:10.1088/0034-4885/68/8/R01"
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         return {"kinetic_energy": 0.5 * float(np.sum(view.m * np.sum(view.v * view.v, axis=1)))}
 
 
@@ -383,7 +391,7 @@ class Momentum(Metric):
     description = "Total linear and angular momentum"
     reference = "e.g. Bonet & Lok (1999), CMAME 180, 97, doi:10.1016/S0045-7825(99)00051-1"
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         m, x, v = view.m, view.x, view.v
         init = view.initial or view
         c = (init.m @ init.x) / init.m.sum()
@@ -405,7 +413,7 @@ class DensityRange(Metric):
     description = "Density range relative to rho0"
     reference = "e.g. Monaghan (1994), J. Comput. Phys. 110, 399, doi:10.1006/jcph.1994.1034"
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         r = view.rho / setup.rho0
         return {"rho_min": float(r.min()), "rho_max": float(r.max()), "rho_mean": float(r.mean())}
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup
+from sphkit.scene import ReportHints, SceneSetup, StateView
 
 
 class TaylorGreenParams(ParamsModel):
@@ -62,6 +63,7 @@ class TaylorGreen(Scene):
         "Adami, Hu & Adams (2013), J. Comput. Phys. 241, 292, doi:10.1016/j.jcp.2013.01.043"
     )
     Params = TaylorGreenParams
+    params: TaylorGreenParams
     dimension = 2
 
     def estimate_particles(self) -> int:
@@ -182,7 +184,8 @@ class TaylorGreenMetric(Metric):
     Params = TaylorGreenMetricParams
     params: TaylorGreenMetricParams
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(t)
         U, L, rate = ref["U"], ref["length"], ref["decay_rate_exact"]
         decay = math.exp(-rate * t)
@@ -205,9 +208,10 @@ class TaylorGreenMetric(Metric):
             "v_max_error": vmax / (vmax0 * decay) - 1.0,
         }
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         if not series:
             return {}
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(0.0)
         scale = ref["length"] / ref["U"]
         rate = ref["decay_rate_exact"]

@@ -3,12 +3,17 @@ with a low-dissipation limiter (Zhang, Hu & Adams 2017)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Equations, Fields, Formulation, Physics
-from sphkit.context import FormulationContext
+from sphkit.context import FormulationContext, Pair
 from sphkit.jit import njit
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 class RiemannParams(ParamsModel):
@@ -99,7 +104,7 @@ class Riemann(Formulation):
         density_dissipation = bool(self.params.density_dissipation)
 
         @njit(inline="always")
-        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+        def pair(P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]:
             cx, cy, cz, _ex, _ey, _ez = gamma(q)
             rho_i, rho_j = P[i, orho], P[j, orho]
             m_i, m_j = P[i, om], P[j, om]

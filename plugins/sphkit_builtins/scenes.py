@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field
@@ -39,7 +39,9 @@ class EllipticalDropParams(ParamsModel):
     radius: float = Field(1.0, gt=0.0, allow_inf_nan=False, description="initial radius [m]")
     omega: float = Field(100.0, allow_inf_nan=False, description="initial strain rate: v0 = (-omega x, omega y) [1/s]")
     rho0: float = Field(1000.0, gt=0.0, allow_inf_nan=False, description="density of the fluid [kg/m^3]")
-    layout: Layout = Field(default_factory=RandomLayout, description="particle placement: random or lattice")
+    layout: Layout = Field(
+        default_factory=lambda: RandomLayout.model_validate({}), description="particle placement: random or lattice"
+    )
 
 
 class EllipticalDrop(Scene):
@@ -65,6 +67,7 @@ class EllipticalDrop(Scene):
         "Monaghan (1994), J. Comput. Phys. 110, 399, doi:10.1006/jcph.1994.1034; Mosqueira et al. (2002), section 5"
     )
     Params = EllipticalDropParams
+    params: EllipticalDropParams
     #: The scene is two-dimensional (the study checks its kernel against this before building).
     dimension = 2
 
@@ -160,9 +163,9 @@ def _lattice_disk(R: float, dx: float) -> np.ndarray:
 def _random_disk(R: float, n: int, seed: int, min_sep: float) -> np.ndarray:
     rng = np.random.default_rng(seed)
     if min_sep <= 0.0:
-        r = R * np.sqrt(rng.random(n))
-        th = 2.0 * np.pi * rng.random(n)
-        return np.column_stack((r * np.cos(th), r * np.sin(th)))
+        radii = R * np.sqrt(rng.random(n))
+        angles = 2.0 * np.pi * rng.random(n)
+        return np.column_stack((radii * np.cos(angles), radii * np.sin(angles)))
     # dart throwing on a cell grid: accept a point only if no accepted point is closer than d
     d = min_sep * math.sqrt(math.pi * R * R / n)
     cell = d / math.sqrt(2.0)
@@ -207,7 +210,7 @@ def _random_disk(R: float, n: int, seed: int, min_sep: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=16)
-def _solution(omega: float, R: float):
+def _solution(omega: float, R: float) -> Any:
     def rhs(t: float, y: np.ndarray) -> list[float]:
         A, a = y
         a4, R4 = a**4, R**4
@@ -251,6 +254,7 @@ class FluidBlock(Scene):
     description = "A block of fluid with random smooth velocities, 1-3D, any size (benchmarks, tests)"
     reference = "sphkit's own test scene"
     Params = FluidBlockParams
+    params: FluidBlockParams
 
     def build(self) -> SceneSetup:
         p = self.params

@@ -7,12 +7,18 @@ applied as a state correction after every ``every`` steps.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Fields, FieldSpec, StateCorrection
+from sphkit.components import Fields, FieldSpec, StateCorrection, StateFunction
 from sphkit.jit import njit, njit_parallel, prange
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from sphkit.context import CompileContext
 
 
 class ParticleShiftingParams(ParamsModel):
@@ -101,6 +107,7 @@ class ParticleShifting(StateCorrection):
         "doi:10.1016/j.cma.2016.10.028; Marrone et al. (2010), J. Sci. Comput. 45, 100, doi:10.1007/s10915-010-9344-9"
     )
     Params = ParticleShiftingParams
+    params: ParticleShiftingParams
 
     def fields(self, dim: int) -> Fields:
         return Fields(
@@ -115,7 +122,7 @@ class ParticleShifting(StateCorrection):
             ),
         )
 
-    def compile(self, ctx):
+    def compile(self, ctx: CompileContext) -> StateFunction:
         p = self.params
         dim = ctx.dim
         value, grad_factor, separation = ctx.kernel.value, ctx.kernel.gradient_factor, ctx.separation
@@ -133,7 +140,7 @@ class ParticleShifting(StateCorrection):
         inv_dim = 1.0 / dim
 
         @njit_parallel
-        def apply(P, offsets, indices, kd, h):
+        def apply(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> None:
             n = P.shape[0]
             mach = fixed_mach
             if mach < 0.0:

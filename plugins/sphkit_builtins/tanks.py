@@ -5,13 +5,14 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
 from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, Walls
+from sphkit.scene import ReportHints, SceneSetup, StateView, Walls
 
 
 def lattice_block(x0: float, y0: float, width: float, height: float, dx: float) -> np.ndarray:
@@ -66,6 +67,7 @@ class HydrostaticTank(Scene):
     description = "Still water in an open tank: hydrostatic pressure, spurious currents, drift"
     reference = "e.g. Adami, Hu & Adams (2012), J. Comput. Phys. 231, 7057, doi:10.1016/j.jcp.2012.05.005"
     Params = TankParams
+    params: TankParams
     dimension = 2
 
     def estimate_particles(self) -> int:
@@ -145,7 +147,7 @@ class HydrostaticMetric(Metric):
     Params = HydrostaticMetricParams
     params: HydrostaticMetricParams
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         late = [r for r in series if r["t"] >= self.params.settle_time - 1e-12]
         if not late:
             return {}
@@ -159,7 +161,8 @@ class HydrostaticMetric(Metric):
             "surface_rise_max": float(max(r["surface_rise"] for r in series)),
         }
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(0.0)
         pb, H, g = ref["p_bottom_exact"], ref["depth"], ref["g"]
         rho0 = setup.rho0
@@ -297,6 +300,7 @@ class DamBreak(Scene):
         "e.g. Monaghan (1994), J. Comput. Phys. 110, 399, doi:10.1006/jcph.1994.1034"
     )
     Params = DamBreakParams
+    params: DamBreakParams
     dimension = 2
 
     def estimate_particles(self) -> int:
@@ -419,7 +423,7 @@ class SurgeFront(Metric):
     Params = SurgeFrontParams
     params: SurgeFrontParams
 
-    def summarise(self, series, setup):
+    def summarise(self, series: list[dict[str, Any]], setup: SceneSetup) -> dict[str, float]:
         """Over the measured points the run reached (the simulated front interpolated
         in time at each measured ``T``), split at ``early_until``:
 
@@ -451,9 +455,10 @@ class SurgeFront(Metric):
             out[f"front_bias{suffix}"] = float(np.mean(diff / z_exp))
         return out
 
-    def compute(self, view, setup, t):
+    def compute(self, view: StateView, setup: SceneSetup, t: float) -> dict[str, float]:
         from scipy.spatial import cKDTree
 
+        assert setup.reference is not None  # the scenes of this metric have one
         ref = setup.reference(t)
         L, z_exp = ref["width"], ref["Z_exp"]
         x = view.x

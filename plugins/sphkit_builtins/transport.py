@@ -3,12 +3,27 @@ pressure that acts on the particles' advection only."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Equations, Fields, FieldSpec, Formulation, Physics, StateCorrection, Sum
-from sphkit.context import CompileContext, FormulationContext
+from sphkit.components import (
+    Equations,
+    Fields,
+    FieldSpec,
+    Formulation,
+    Physics,
+    PostStepFunction,
+    StateCorrection,
+    StateFunction,
+    Sum,
+)
+from sphkit.context import CompileContext, FormulationContext, Pair
 from sphkit.jit import njit, njit_parallel, prange
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: The evolved field that holds the transport velocity less the momentum velocity.
 SHIFT = "dv_transport"
@@ -125,7 +140,7 @@ class TransportVelocity(Formulation):
         back = ctx.slot("background")
 
         @njit(inline="always")
-        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+        def pair(P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]:
             cx, cy, cz, _ex, _ey, _ez = gamma(q)
             rho_i = P[i, orho]
             rho_j = P[j, orho]
@@ -167,14 +182,14 @@ class TransportVelocity(Formulation):
             return to_i + to_j
 
         @njit(inline="always")
-        def stress_weights(P, i, j):  # type: ignore[no-untyped-def]
+        def stress_weights(P: np.ndarray, i: int, j: int) -> tuple[float, float]:
             vol_i = P[i, om] / P[i, orho]
             vol_j = P[j, om] / P[j, orho]
             c = 0.5 * (vol_i * vol_i + vol_j * vol_j) / P[i, om]
             return c, c
 
         @njit(inline="always")
-        def advection(P, i):  # type: ignore[no-untyped-def]
+        def advection(P: np.ndarray, i: int) -> tuple[float, float, float]:
             # the particles move with v~ = v* + (v~ - v)
             return (
                 P[i, oadv] + P[i, osh],
@@ -183,18 +198,18 @@ class TransportVelocity(Formulation):
             )
 
         @njit(inline="always")
-        def finish(P, i, s):  # type: ignore[no-untyped-def]
+        def finish(P: np.ndarray, i: int, s: np.ndarray) -> None:
             if is_wall(P, i):  # walls take no background push
                 for a in range(dim):
                     s[back + a] = 0.0
 
         return Physics(pair=pair, finish=finish, advection=advection, stress_weights=stress_weights)
 
-    def post_step(self, ctx: CompileContext):  # type: ignore[no-untyped-def]
+    def post_step(self, ctx: CompileContext) -> PostStepFunction:
         """``v~ - v = 0`` after every step: the next step starts from ``v~ = v``."""
         osh, dim = ctx.off(SHIFT), ctx.dim
 
-        def reset(P):  # type: ignore[no-untyped-def]
+        def reset(P: np.ndarray) -> None:
             for i in range(P.shape[0]):
                 for a in range(dim):
                     P[i, osh + a] = 0.0
@@ -234,12 +249,12 @@ class SummationDensity(StateCorrection):
             adds=(FieldSpec("rho_summation", description="kernel sum of the masses, before it replaces rho [kg/m^dim]"),),
         )
 
-    def compile(self, ctx: CompileContext):  # type: ignore[no-untyped-def]
+    def compile(self, ctx: CompileContext) -> StateFunction:
         kernel_sum, is_wall = ctx.kernel_sum(), ctx.is_wall
         orho, osum = ctx.off("rho"), ctx.off("rho_summation")
 
         @njit_parallel
-        def apply(P, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
+        def apply(P: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> None:
             n = P.shape[0]
             for i in prange(n):
                 P[i, osum] = kernel_sum(P, offsets, indices, h, i)

@@ -3,12 +3,25 @@ stress (eqs. 2, 16) and the laminar viscosity of Morris, Fox & Zhu (1997)."""
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, model_validator
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Fields, Inviscid, PairViscosity, StressViscosity
+from sphkit.components import (
+    Fields,
+    Inviscid,
+    PairViscosity,
+    StressFunction,
+    StressViscosity,
+    VectorPairTerm,
+    VectorPairTermBoth,
+)
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from sphkit.context import CompileContext
 
 
 class NoViscosity(Inviscid):
@@ -121,7 +134,7 @@ class MonaghanArtificial(PairViscosity):
             return Fields(reads=("x", "v", "rho", "m"))
         return super().fields(dim)
 
-    def _settings(self, ctx):  # type: ignore[no-untyped-def]
+    def _settings(self, ctx: CompileContext) -> tuple[float, float, float, bool, bool, float, int, int, int, int, int]:
         """The constants both the one-sided and the two-sided term compile in."""
         p = self.params
         alpha = DEFAULT_ALPHA if p.alpha is None else float(p.alpha)
@@ -129,10 +142,12 @@ class MonaghanArtificial(PairViscosity):
         offsets = (ctx.off("v"), ctx.off("m"), ctx.off("rho"), ctx.off("c"))
         return (alpha, float(p.beta), float(p.eta), p.pairs == "all", p.nu is not None, nu_coef, ctx.dim, *offsets)
 
-    def compile_pair(self, ctx):
+    def compile_pair(self, ctx: CompileContext) -> VectorPairTerm:
         alpha, beta, eta, every_pair, by_nu, nu_coef, dim, ov, om, orho, oc = self._settings(ctx)
 
-        def accel(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):
+        def accel(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+        ) -> tuple[float, float, float]:
             vr = (P[i, ov] - P[j, ov]) * rx
             if dim > 1:
                 vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
@@ -151,12 +166,15 @@ class MonaghanArtificial(PairViscosity):
 
         return accel
 
-    def compile_pair_both(self, ctx):
+    def compile_pair_both(self, ctx: CompileContext) -> VectorPairTermBoth:
         """Both ends of a pair at once: ``Pi_ij`` is symmetric, so it is computed once
         and weighted by ``m_j`` for ``i`` and by ``m_i`` for ``j``."""
         alpha, beta, eta, every_pair, by_nu, nu_coef, dim, ov, om, orho, oc = self._settings(ctx)
 
-        def accel(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz):
+        def accel(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float,
+            wi: float, gx: float, gy: float, gz: float, wj: float, hx: float, hy: float, hz: float,
+        ) -> tuple[float, float, float, float, float, float]:
             vr = (P[i, ov] - P[j, ov]) * rx
             if dim > 1:
                 vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
@@ -211,16 +229,17 @@ class Newtonian(StressViscosity):
     description = "Newtonian viscous stress 2 mu (D - tr(D)/3 I) from the velocity gradient (eqs. 2, 16)"
     reference = "Bonet & Lok (1999), CMAME 180, 97, doi:10.1016/S0045-7825(99)00051-1; Mosqueira et al. (2002), eq. (16)"
     Params = NewtonianParams
+    params: NewtonianParams
 
     def fields(self, dim: int) -> Fields:
         declared = super().fields(dim)  # adds and writes tau
         return Fields(reads=("gradv",), writes=declared.writes, adds=declared.adds)  # a constant mu: no rho
 
-    def compile_stress(self, ctx):
+    def compile_stress(self, ctx: CompileContext) -> StressFunction:
         mu = float(self.params.mu)
         dim = ctx.dim
 
-        def stress(gradv, rho, tau):
+        def stress(gradv: np.ndarray, rho: float, tau: np.ndarray) -> None:
             tr = 0.0
             for a in range(dim):
                 tr += gradv[a * dim + a]
@@ -277,18 +296,21 @@ class MorrisLaminar(PairViscosity):
     description = "Morris, Fox & Zhu (1997) laminar viscosity, a pair term along v_ij"
     reference = "Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214, doi:10.1006/jcph.1997.5776"
     Params = MorrisLaminarParams
+    params: MorrisLaminarParams
     vanishes_for = ("translation",)
 
     def fields(self, dim: int) -> Fields:
         return Fields(reads=("x", "v", "rho", "m"))
 
-    def compile_pair(self, ctx):
+    def compile_pair(self, ctx: CompileContext) -> VectorPairTerm:
         two_mu = 2.0 * float(self.params.mu)
         eta = float(self.params.eta)
         dim = ctx.dim
         ov, om, orho = ctx.off("v"), ctx.off("m"), ctx.off("rho")
 
-        def accel(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz):
+        def accel(
+            i: int, j: int, P: np.ndarray, rx: float, ry: float, rz: float, r: float, h: float, w: float, gx: float, gy: float, gz: float
+        ) -> tuple[float, float, float]:
             rg = rx * gx
             if dim > 1:
                 rg += ry * gy

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
 from sphkit.components import Equations, Fields, FieldSpec, Formulation, Physics, Sum
-from sphkit.context import FormulationContext
+from sphkit.context import FormulationContext, Pair
 from sphkit.jit import njit
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: The auxiliary field of the summation density, the particles' volume proxy ``V = m / rho_sum``.
 RHO_SUM = "rho_sum"
@@ -130,7 +135,7 @@ class Edac(Formulation):
         eta = float(self.params.eta)
 
         @njit(inline="always")
-        def pair(P, i, j, q):  # type: ignore[no-untyped-def]
+        def pair(P: np.ndarray, i: int, j: int, q: Pair) -> tuple[float, ...]:
             cx, cy, cz, _ex, _ey, _ez = gamma(q)
             rho_i, m_i = P[i, osum], P[i, om]
             rho_j, m_j = P[j, osum], P[j, om]
@@ -154,11 +159,11 @@ class Edac(Formulation):
             return to_i + to_j
 
         @njit(inline="always")
-        def stress_weights(P, i, j):  # type: ignore[no-untyped-def]
+        def stress_weights(P: np.ndarray, i: int, j: int) -> tuple[float, float]:
             return P[j, om] / (P[i, osum] * P[i, osum]), P[j, om] / (P[j, osum] * P[j, osum])
 
         @njit(inline="always")
-        def finish(P, i, s):  # type: ignore[no-untyped-def]
+        def finish(P: np.ndarray, i: int, s: np.ndarray) -> None:
             # walls: the continuity equation, their pressure the EOS's; fluid: eq. (10), rho frozen
             if is_wall(P, i):
                 s[dp] = 0.0

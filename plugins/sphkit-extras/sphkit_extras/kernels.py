@@ -8,11 +8,9 @@ Written like sphkit's own Wendland kernels: in ``q = r/h`` on ``[0, 2]`` with
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 from sphkit import Kernel, Registry, hookimpl
-
-ShapeFunction = Callable[[float], float]
+from sphkit.components import ShapeFunction
 
 
 def _c6_1d_w(q: float) -> float:
