@@ -560,9 +560,9 @@ def _both(component: PairViscosity | VelocityFilter | DensityTerm, ctx: CompileC
     if isinstance(component, PairViscosity):
         own = component.compile_pair_both(ctx)
         return own if own is not None else both_ends_vector(component.compile_pair(ctx))
-    own = component.compile_both(ctx)
-    if own is not None:
-        return own
+    both = component.compile_both(ctx)
+    if both is not None:
+        return both
     if isinstance(component, VelocityFilter):
         return both_ends_vector(component.compile(ctx))
     return both_ends_scalar(component.compile(ctx))

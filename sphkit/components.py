@@ -664,8 +664,9 @@ class StressViscosity(Viscosity):
     ``compile_stress(ctx)`` returns ``stress(gradv, rho, tau) -> None`` filling
     the viscous stress ``tau`` (``float64[dim*dim]``, row-major) of one particle
     from its velocity gradient ``gradv[a*dim + b] = d v_a / d x_b``. The
-    assembly adds the velocity gradient and the stress fields; the formulation
-    adds the divergence of ``tau`` to the momentum equation (``ctx.stress_term``).
+    assembly adds the velocity gradient and the stress fields, and the formulation's
+    loop adds the divergence of ``tau`` to the rate of ``v`` with the formulation's
+    declared stress gradient and weights.
     """
 
     def compile_stress(self, ctx: CompileContext) -> StressFunction:

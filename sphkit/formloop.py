@@ -33,6 +33,9 @@ from sphkit.kernel_eval import as_compiled
 from sphkit.pairloop import pairwise_loop
 from sphkit.terms import no_scalar_pair, no_scalar_term, no_stress_pair, no_stress_term, no_vector_pair, no_vector_term
 
+#: A pair gradient seen from both ends, ``(cx, cy, cz, ex, ey, ez)``.
+Vec6 = tuple[float, float, float, float, float, float]
+
 __all__ = ["SchemeTerms", "formulation_loop", "gradient_of"]
 
 
@@ -65,21 +68,21 @@ def gradient_of(choice: str) -> Any:
     if choice == "evaluation_point":
 
         @njit(inline="always")
-        def at_point(q):  # type: ignore[no-untyped-def]
+        def at_point(q: Pair) -> Vec6:
             return q.gx, q.gy, q.gz, q.hx, q.hy, q.hz
 
         return at_point
     if choice == "as_written":
 
         @njit(inline="always")
-        def as_written(q):  # type: ignore[no-untyped-def]
+        def as_written(q: Pair) -> Vec6:
             return -q.hx, -q.hy, -q.hz, -q.gx, -q.gy, -q.gz
 
         return as_written
     if choice == "antisymmetric":
 
         @njit(inline="always")
-        def antisymmetric(q):  # type: ignore[no-untyped-def]
+        def antisymmetric(q: Pair) -> Vec6:
             cx = 0.5 * (q.gx - q.hx)
             cy = 0.5 * (q.gy - q.hy)
             cz = 0.5 * (q.gz - q.hz)
@@ -91,7 +94,7 @@ def gradient_of(choice: str) -> Any:
 
 def _default_stress_weights(om: int, orho: int) -> Any:
     @njit(inline="always")
-    def weights(P, i, j):  # type: ignore[no-untyped-def]
+    def weights(P: np.ndarray, i: int, j: int) -> tuple[float, float]:
         mj = P[j, om]
         return mj / (P[i, orho] * P[i, orho]), mj / (P[j, orho] * P[j, orho])
 
@@ -100,7 +103,7 @@ def _default_stress_weights(om: int, orho: int) -> Any:
 
 def _default_advection(oadv: int, dim: int) -> Any:
     @njit(inline="always")
-    def advect(P, i):  # type: ignore[no-untyped-def]
+    def advect(P: np.ndarray, i: int) -> tuple[float, float, float]:
         return (
             P[i, oadv],
             P[i, oadv + 1] if dim > 1 else 0.0,
@@ -111,22 +114,24 @@ def _default_advection(oadv: int, dim: int) -> Any:
 
 
 @njit(inline="always")
-def _nothing(P, i):  # type: ignore[no-untyped-def]
+def _nothing(P: np.ndarray, i: int) -> None:
     return None
 
 
 @njit(inline="always")
-def _no_finish(P, i, s):  # type: ignore[no-untyped-def]
+def _no_finish(P: np.ndarray, i: int, s: np.ndarray) -> None:
     return None
 
 
 @njit(inline="always")
-def _add_nothing_both(S, i, T, tj, s, ax, ay, az, bx, by, bz):  # type: ignore[no-untyped-def]
+def _add_nothing_both(
+    S: np.ndarray, i: int, T: np.ndarray, tj: int, s: tuple[float, ...], ax: float, ay: float, az: float, bx: float, by: float, bz: float
+) -> None:
     return None
 
 
 @njit(inline="always")
-def _add_nothing_own(S, own, ax, ay, az):  # type: ignore[no-untyped-def]
+def _add_nothing_own(S: np.ndarray, own: tuple[float, ...], ax: float, ay: float, az: float) -> None:
     return None
 
 
@@ -145,7 +150,9 @@ def _accumulate_both(elements: tuple[tuple[int, int], ...], width: int, sv: int)
 
 def _add_element_both(t: int, tj_: int, k: int, extra: int, rest: Any) -> Any:
     @njit(inline="always")
-    def add(S, i, T, tj, s, ax, ay, az, bx, by, bz):  # type: ignore[no-untyped-def]
+    def add(
+        S: np.ndarray, i: int, T: np.ndarray, tj: int, s: tuple[float, ...], ax: float, ay: float, az: float, bx: float, by: float, bz: float
+    ) -> None:
         if extra == 0:
             S[i, k] += s[t] + ax
             T[tj, k] += s[tj_] + bx
@@ -175,7 +182,7 @@ def _accumulate_own(elements: tuple[tuple[int, int], ...], sv: int) -> Any:
 
 def _add_element_own(t: int, k: int, extra: int, rest: Any) -> Any:
     @njit(inline="always")
-    def add(S, own, ax, ay, az):  # type: ignore[no-untyped-def]
+    def add(S: np.ndarray, own: tuple[float, ...], ax: float, ay: float, az: float) -> None:
         if extra == 0:
             S[k] += own[t] + ax
         elif extra == 1:
@@ -260,7 +267,7 @@ def formulation_loop(
     both = ctx.chain.pair_both
 
     @njit(inline="always")
-    def finish(P, R, kd, i, s, work):  # type: ignore[no-untyped-def]
+    def finish(P: np.ndarray, R: np.ndarray, kd: np.ndarray, i: int, s: np.ndarray, work: np.ndarray) -> None:
         own_finish(P, i, s)
         for k in range(n_rates):
             R[i, dst_t[k]] = s[src_t[k]]
@@ -294,7 +301,10 @@ def formulation_loop(
         advection_pair = terms.advection_pair if has_adv else no_vector_pair
 
         @njit(inline="always")
-        def body(P, kd, i, j, rx, ry, rz, r, h, S, T, tj):  # type: ignore[no-untyped-def]
+        def body(
+            P: np.ndarray, kd: np.ndarray, i: int, j: int, rx: float, ry: float, rz: float, r: float, h: float,
+            S: np.ndarray, T: np.ndarray, tj: np.int64,
+        ) -> None:
             wi, gx, gy, gz, wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
             q = Pair(rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
             s = body_of(P, i, j, q)  # i's contributions, then j's
@@ -369,7 +379,7 @@ def _gather_loop(
     ov = int(ctx.approach[0]) if ctx.approach is not None else 0
 
     @njit_parallel
-    def loop(P, R, offsets, indices, kd, h):  # type: ignore[no-untyped-def]
+    def loop(P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> float:
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)
         if has_prepare:

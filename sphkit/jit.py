@@ -21,12 +21,15 @@ import fcntl
 import hashlib
 import os
 import sys
+import threading
+import time
 import types
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import numba
+from numba.core import event as _numba_event
 from numba.core.caching import FunctionCache, IndexDataCacheFile, _cache_log
 from numba.core.registry import CPUDispatcher
 
@@ -54,6 +57,50 @@ class _Unfingerprintable(Exception):
     pass
 
 
+# -- the time spent compiling ------------------------------------------------------------
+
+
+class _JitClock(_numba_event.Listener):
+    """The seconds this process has spent compiling and loading or saving compiled code,
+    outermost calls only (a function compiled while compiling another counts once): numba's
+    ``numba:compile`` events, and :class:`StableCache`'s loads and saves, which numba does
+    outside those events."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._local = threading.local()
+
+    @contextmanager
+    def timed(self) -> Iterator[None]:
+        self.on_start(None)
+        try:
+            yield
+        finally:
+            self.on_end(None)
+
+    def on_start(self, event: Any) -> None:
+        depth = getattr(self._local, "depth", 0)
+        if depth == 0:
+            self._local.t0 = time.perf_counter()
+        self._local.depth = depth + 1
+
+    def on_end(self, event: Any) -> None:
+        self._local.depth -= 1
+        if self._local.depth == 0:
+            self.seconds += time.perf_counter() - self._local.t0
+
+
+_CLOCK = _JitClock()
+_numba_event.register("numba:compile", _CLOCK)
+
+
+def jit_seconds() -> float:
+    """Seconds this process has spent so far compiling, and loading compiled code from the
+    disk cache or saving it there: a run's stepping time is its wall time less the change of
+    this (the cost of a case does not depend on whether it compiled first)."""
+    return _CLOCK.seconds
+
+
 def fingerprint(obj: Any, _seen: set[int] | None = None) -> str:
     """A deterministic text identifying ``obj`` for cache keys.
 
@@ -63,7 +110,7 @@ def fingerprint(obj: Any, _seen: set[int] | None = None) -> str:
     """
     seen = _seen if _seen is not None else set()
     if isinstance(obj, CPUDispatcher):
-        return "D" + _function_fingerprint(obj.py_func, seen)
+        return "D" + _function_fingerprint(obj.py_func, seen)  # type: ignore[arg-type]
     if isinstance(obj, types.FunctionType):
         return "F" + _function_fingerprint(obj, seen)
     if isinstance(obj, bool | int | float | str | bytes | type(None)):
@@ -186,11 +233,16 @@ class StableCache(FunctionCache):
     def load_overload(self, sig: Any, target_context: Any) -> Any:
         """The cached compilation for ``sig``, or ``None`` (numba then compiles and saves
         it again) when the entry cannot be loaded or rebuilt, whatever the reason."""
-        try:
-            return super().load_overload(sig, target_context)
-        except Exception as exc:  # noqa: BLE001 - an unloadable entry is a miss, never an error
-            _cache_log("[cache] cannot load %r from the cache, compiling: %s: %s", self._name, type(exc).__name__, exc)
-            return None
+        with _CLOCK.timed():
+            try:
+                return super().load_overload(sig, target_context)
+            except Exception as exc:  # noqa: BLE001 - an unloadable entry is a miss, never an error
+                _cache_log("[cache] cannot load %r from the cache, compiling: %s: %s", self._name, type(exc).__name__, exc)
+                return None
+
+    def save_overload(self, sig: Any, data: Any) -> None:
+        with _CLOCK.timed():
+            super().save_overload(sig, data)
 
     def _index_key(self, sig: Any, codegen: Any) -> tuple[Any, ...]:
         func = self._py_func
@@ -209,11 +261,11 @@ def _attach_cache(dispatcher: CPUDispatcher) -> CPUDispatcher:
             fingerprint(tuple(c.cell_contents for c in dispatcher.py_func.__closure__))
     except _Unfingerprintable:
         return dispatcher  # compiles every process, still correct
-    if not all(_importable_by_name(f) for f in _jitted_functions(dispatcher.py_func)):
+    if not all(_importable_by_name(f) for f in _jitted_functions(dispatcher.py_func)):  # type: ignore[arg-type]
         return dispatcher  # its cache entry could not be loaded in another process
     salt = repr(sorted((k, _canonical(v)) for k, v in dispatcher.targetoptions.items()))
     try:
-        dispatcher._cache = StableCache(dispatcher.py_func, salt)
+        dispatcher._cache = StableCache(dispatcher.py_func, salt)  # type: ignore[attr-defined]
     except RuntimeError:
         # numba cannot place a cache for functions defined in exec'd code or the REPL
         pass
@@ -328,10 +380,20 @@ def _canonical(value: Any) -> str:
     return repr(value)
 
 
-def njit(func: F | None = None, **options: Any) -> Any:
+@overload
+def njit(func: F, **options: Any) -> F: ...
+
+
+@overload
+def njit(func: None = None, **options: Any) -> Callable[[F], F]: ...
+
+
+def njit(func: F | None = None, **options: Any) -> F | Callable[[F], F]:
     """Compile a function in nopython mode, cached on disk.
 
-    Usable bare (``@njit``) or with numba options (``@njit(inline="always")``).
+    Usable bare (``@njit``) or with numba options (``@njit(inline="always")``). To a type
+    checker the compiled function has the signature of the Python one, so a pair body
+    decorated with it is held to :class:`sphkit.components.PairBody`.
     """
     options.setdefault("error_model", "numpy")
 

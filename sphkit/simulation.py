@@ -21,7 +21,7 @@ from sphkit.energy import EnergyMeter, EnergyParts, energy_balance
 from sphkit.errors import ConfigError, Problem, SphkitError
 from sphkit.integrate import System, restore_stepper, stepper_state
 from sphkit.cores import CoreShare
-from sphkit.jit import njit, njit_parallel, njit_particles, prange, threads_for_pairs
+from sphkit.jit import jit_seconds, njit, njit_parallel, njit_particles, prange, threads_for_pairs
 from sphkit.neighbours import Box, NeighbourSearch, spatial_order
 from sphkit.output import atomic_write_bytes
 from sphkit.scene import SceneSetup, StateView
@@ -122,7 +122,10 @@ class _Loop:
     next_checkpoint: float = math.inf
     dt_first: float | None = None
     steps: int = 0
+    #: Stepping time (wall time less compilation) and compilation time of the run before
+    #: this session (a resumed run).
     wall_before: float = 0.0
+    compile_before: float = 0.0
     #: Total energy of the initial state.
     E0: float = 0.0
     #: Largest |E - E0| / |E0| seen.
@@ -148,6 +151,7 @@ class RunOutcome:
     t: float
     steps: int
     evaluations: int
+    #: Seconds of stepping: the run's wall time less :attr:`compile_time`.
     wall_time: float
     series: list[dict[str, float]] = field(default_factory=list)
     snapshots: list[tuple[float, StateView]] = field(default_factory=list)
@@ -155,6 +159,10 @@ class RunOutcome:
     last_good: StateView | None = None
     #: Whole-run numbers of the energy accounting (``E_drift_end``, ``E_drift_max``, ``energy_balance``).
     summary: dict[str, float] = field(default_factory=dict)
+    #: Seconds the run spent compiling (or loading compiled code) inside its loop: the
+    #: first run of a scheme in a process compiles what start-up did not (the integrator's
+    #: step, the time step, the metrics), a re-run loads it (:func:`sphkit.jit.jit_seconds`).
+    compile_time: float = 0.0
 
 
 class Simulation:
@@ -486,7 +494,10 @@ class Simulation:
         checkpoint: Checkpointing | None,
         cores: CoreShare,
     ) -> RunOutcome:
-        wall0 = time.perf_counter() - loop.wall_before
+        # the run's wall time so far, compilation included; the stepping time is that less the
+        # compilation (outcome.compile_time)
+        wall0 = time.perf_counter() - loop.wall_before - loop.compile_before
+        self._jit0 = jit_seconds() - loop.compile_before
         s = self.system
         band_lo, band_hi = self.watchdog.density_band
         orho = self.layout.offset("rho")
@@ -564,7 +575,8 @@ class Simulation:
                 progress(s.t, steps)
             if checkpoint is not None and loop.stops and s.t >= loop.next_checkpoint:
                 loop.next_checkpoint = next_multiple(s.t, checkpoint.interval)
-                loop.wall_before = time.perf_counter() - wall0
+                loop.compile_before = jit_seconds() - self._jit0
+                loop.wall_before = time.perf_counter() - wall0 - loop.compile_before
                 self._save_checkpoint(checkpoint.path, loop, outcome)
             if steps >= max_steps and loop.stops:
                 return self._stop(outcome, "stopped", f"reached max_steps = {max_steps}", loop, wall0)
@@ -695,7 +707,8 @@ class Simulation:
         outcome.t = self.system.t
         outcome.steps = loop.steps
         outcome.evaluations = self.system.evaluations
-        outcome.wall_time = time.perf_counter() - wall0
+        outcome.compile_time = jit_seconds() - self._jit0
+        outcome.wall_time = time.perf_counter() - wall0 - outcome.compile_time
         outcome.neighbour_builds = self.search.builds
         return outcome
 

@@ -149,7 +149,8 @@ def wall_state_stage(
 ) -> Stage | None:
     """The boundary's update of the wall particles from their fluid neighbours
     (:meth:`sphkit.components.ParticleBoundary.compile_wall_state`), or ``None`` when it has none."""
-    update = boundary.compile_wall_state(ctx, tuple(float(a) for a in gravity), eos_state(eos, ctx.rho0))
+    g = (float(gravity[0]), float(gravity[1]), float(gravity[2]))
+    update = boundary.compile_wall_state(ctx, g, eos_state(eos, ctx.rho0))
     if update is None:
         return None
 

@@ -29,6 +29,7 @@ CONTRACT = (
     "sphkit/hookspecs.py",
     "sphkit/registry.py",
     "sphkit/errors.py",
+    "sphkit/jit.py",
 )
 #: The numerics the compiled functions meet, and the engine modules that call them.
 NUMERICS = (
@@ -40,6 +41,9 @@ NUMERICS = (
     "sphkit/timestep.py",
     "sphkit/energy.py",
     "sphkit/formloop.py",
+    "sphkit/stages.py",
+    "sphkit/stageorder.py",
+    "sphkit/assembly.py",
 )
 COMPONENTS = tuple(
     p.relative_to(ROOT).as_posix()

@@ -16,7 +16,7 @@ from sphkit.integrate import (
     copy_evolved,
     filter_correction,
 )
-from sphkit.jit import njit_parallel, njit_particles, prange
+from sphkit.jit import njit_particles, prange
 
 
 class PredictorCorrector(Integrator):

@@ -13,6 +13,8 @@ wall particles) and a boundary in ``parts.boundaries`` (a
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
+
 import numpy as np
 
 from sphkit.assembly import Buffers, Pipeline, SchemeParts, assemble
@@ -148,7 +150,7 @@ class RateProbe:
         """Which particles are fluid particles ``[n]`` (not :attr:`wall`)."""
         return ~self.wall
 
-    def threads(self):  # type: ignore[no-untyped-def]
+    def threads(self) -> AbstractContextManager[None]:
         """The thread count a simulation of this cloud would run its loops on (one thread
         below ``PARALLEL_FROM_PAIRS`` listed pairs), as a context: for loops of the pipeline
         a test calls itself (so that it compiles the same version of them as the probe)."""
