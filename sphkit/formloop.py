@@ -28,9 +28,9 @@ import numpy as np
 
 from sphkit.components import Equations, Physics
 from sphkit.context import FormulationContext, Pair
-from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
+from sphkit.jit import njit, njit_parallel, prange
 from sphkit.kernel_eval import as_compiled
-from sphkit.pairloop import pairwise_loop
+from sphkit.pairloop import approach_signal, pairwise_loop, prepare_pass
 from sphkit.terms import no_scalar_pair, no_scalar_term, no_stress_pair, no_stress_term, no_vector_pair, no_vector_term
 
 #: A pair gradient seen from both ends, ``(cx, cy, cz, ex, ey, ez)``.
@@ -374,21 +374,15 @@ def _gather_loop(
     stress = terms.stress if has_stress else no_stress_term
     continuity = terms.continuity if has_dens else no_scalar_term
     advection = terms.advection if has_adv else no_vector_term
-    parallel_from = PARTICLE_LOOPS_PARALLEL_FROM
     observe = ctx.approach is not None
-    ov = int(ctx.approach[0]) if ctx.approach is not None else 0
+    signal = approach_signal(ctx.approach)
+    prepare_all = prepare_pass(prepare if has_prepare else None)
 
     @njit_parallel
     def loop(P: np.ndarray, R: np.ndarray, offsets: np.ndarray, indices: np.ndarray, kd: np.ndarray, h: float) -> float:
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)
-        if has_prepare:
-            if n >= parallel_from:
-                for i in prange(n):
-                    prepare(P, i)
-            else:
-                for i in range(n):
-                    prepare(P, i)
+        prepare_all(P)
         blocks = 64
         fastest = np.zeros(blocks)
         for b in prange(blocks):
@@ -404,13 +398,8 @@ def _gather_loop(
                     r2 = rx * rx + ry * ry + rz * rz
                     if r2 >= cut2:
                         continue
-                    if observe and j != i and r2 > 1e-12:
-                        vr = (P[i, ov] - P[j, ov]) * rx
-                        if dim > 1:
-                            vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
-                        if dim > 2:
-                            vr += (P[i, ov + 2] - P[j, ov + 2]) * rz
-                        best = max(best, abs(vr) / r2)
+                    if observe and j != i:
+                        best = signal(P, i, j, rx, ry, rz, r2, best)
                     wi, gx, gy, gz, wj, hx, hy, hz = both(kd, i, j, r, rx, ry, rz, h)
                     q = Pair(rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)
                     own = body_of(P, i, j, q)  # (j's half is not used: the compiler drops it)

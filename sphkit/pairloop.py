@@ -54,6 +54,48 @@ class RatesFunction(Protocol):
     ) -> float: ...
 
 
+def prepare_pass(prepare: ParticleFunction | None) -> Any:
+    """``prepare_all(P)``: ``prepare(P, i)`` for every particle (in parallel from
+    :data:`~sphkit.jit.PARTICLE_LOOPS_PARALLEL_FROM` particles), or nothing; inlined into
+    a particle or pair loop, which then needs no pass of its own."""
+    has_prepare = prepare is not None
+    prep = prepare if prepare is not None else _nothing
+    parallel_from = PARTICLE_LOOPS_PARALLEL_FROM
+
+    @njit(inline="always")
+    def prepare_all(P: np.ndarray) -> None:
+        if has_prepare:
+            n = P.shape[0]
+            if n >= parallel_from:
+                for i in prange(n):
+                    prep(P, i)
+            else:
+                for i in range(n):
+                    prep(P, i)
+
+    return prepare_all
+
+
+def approach_signal(approach: tuple[int, int] | None) -> Any:
+    """``signal(P, i, j, rx, ry, rz, r2, best) -> best``: the running maximum of PySPH's
+    time-step signal ``|v_ij . r_ij| / r_ij^2`` with the pair ``i, j`` (``approach`` is
+    ``(column of v, dimension)``; coincident particles are left out)."""
+    ov, dim = (int(a) for a in approach) if approach is not None else (0, 1)
+
+    @njit(inline="always")
+    def signal(P: np.ndarray, i: int, j: int, rx: float, ry: float, rz: float, r2: float, best: float) -> float:
+        vr = (P[i, ov] - P[j, ov]) * rx
+        if dim > 1:
+            vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
+        if dim > 2:
+            vr += (P[i, ov + 2] - P[j, ov + 2]) * rz
+        if abs(vr) > best * r2 and r2 > 1e-12:
+            return abs(vr) / r2
+        return best
+
+    return signal
+
+
 def pairwise_loop(
     body: PairAccumulator,
     width: int,
@@ -96,23 +138,13 @@ def pairwise_loop(
         ``|v_ij . r_ij| / r_ij^2`` over the pairs (PySPH's time-step signal, see
         :mod:`sphkit.timestep`), at no extra pass over the pairs; without, it returns 0.
     """
-    has_prepare = prepare is not None
-    prep = prepare if prepare is not None else _nothing
+    prepare_all = prepare_pass(prepare)
     # the per-particle passes before and after the pairs run on one thread below this
     # (a parallel region costs more to start than they take, see sphkit.jit)
     parallel_from = PARTICLE_LOOPS_PARALLEL_FROM
     work_size = max(1, int(scratch))
     observe = approach is not None
-    ov, dim = (int(a) for a in approach) if approach is not None else (0, 1)
-
-    @njit(inline="always")
-    def v_dot_r(P: np.ndarray, i: int, j: int, rx: float, ry: float, rz: float) -> float:
-        vr = (P[i, ov] - P[j, ov]) * rx
-        if dim > 1:
-            vr += (P[i, ov + 1] - P[j, ov + 1]) * ry
-        if dim > 2:
-            vr += (P[i, ov + 2] - P[j, ov + 2]) * rz
-        return vr
+    signal = approach_signal(approach)
 
     @njit_parallel
     def loop(
@@ -120,13 +152,7 @@ def pairwise_loop(
     ) -> float:
         n = P.shape[0]
         cut2 = (cut * h) * (cut * h)  # the kernels return 0 at r >= cut * h themselves
-        if has_prepare:
-            if n >= parallel_from:
-                for i in prange(n):
-                    prep(P, i)
-            else:
-                for i in range(n):
-                    prep(P, i)
+        prepare_all(P)
         sums = np.empty((n, width))
         spill = np.empty((chunks - 1, n, width))
         discard = np.empty((chunks, width))  # j's share of the pair of a particle with itself
@@ -151,9 +177,7 @@ def pairwise_loop(
                     if r2 >= cut2:
                         continue  # in the neighbour list's skin (tested before r is used: no root)
                     if observe and j != i:
-                        vr = v_dot_r(P, i, j, rx, ry, rz)
-                        if abs(vr) > best * r2 and r2 > 1e-12:
-                            best = abs(vr) / r2
+                        best = signal(P, i, j, rx, ry, rz, r2, best)
                     # where j's share goes: scratch for the particle itself, the shared sums
                     # within the chunk, the chunk's spill beyond it (one call: body inlines once)
                     # (rows as int64 on every branch: the loop index may be unsigned, and numba
