@@ -138,3 +138,17 @@ def test_mypy_sees_a_component_with_a_wrong_compiled_signature(tmp_path, protoco
     bad.write_text(WRONG_SIGNATURES[protocol])
     out = mypy(bad)
     assert out.returncode != 0 and protocol in out.stdout, out.stdout
+
+
+def test_every_scaffold_passes_mypy(tmp_path):
+    """`sphkit plugin new` writes typed code: every category's skeleton, its test
+    included, passes mypy with the suite's flags."""
+    from sphkit.scaffold import SKELETON_CATEGORIES, write_skeleton
+
+    paths = []
+    for category in SKELETON_CATEGORIES:
+        write_skeleton(f"sphkit-typed-{category}", category, tmp_path / category)
+        paths += sorted((tmp_path / category).rglob("*.py"))
+    assert len(paths) >= 2 * len(SKELETON_CATEGORIES)
+    out = mypy(*paths)
+    assert out.returncode == 0, out.stdout + out.stderr
