@@ -10,16 +10,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
-from sphkit.chain import KernelChain
 from sphkit.components import Equations
 from sphkit.jit import njit
-from sphkit.kernel_eval import CompiledKernel
-from sphkit.state import Layout
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # (the numerics the contexts carry; the contract does not import them)
     import numpy as np
 
+    from sphkit.chain import KernelChain
     from sphkit.components import IsWall, KernelFunction, KernelSum, PairGradientFunction, Separation
+    from sphkit.kernel_eval import CompiledKernel
+    from sphkit.state import Layout
 
 
 @dataclass(frozen=True)
