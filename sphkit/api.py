@@ -378,6 +378,7 @@ def run_study(
     address: str | None = None,
     only: Sequence[str] | None = None,
     rerun_failed: bool = False,
+    replace: bool = False,
     progress: bool = False,
     report: bool = True,
     registry: Any = None,
@@ -385,7 +386,9 @@ def run_study(
 ) -> StudyResults:
     """Run a study (a path or a loaded study) and return its results.
 
-    Cases already complete in ``output`` are skipped (resume). ``workers`` and
+    Cases already complete in ``output`` are skipped (resume); cases recorded for another
+    configuration are run again only with ``replace`` (else
+    :class:`~sphkit.run.scheduler.ChangedResults` names them). ``workers`` and
     ``executor``/``address`` are as on the command line (``--workers``,
     ``--executor dask --address tcp://...``). An interrupt (the notebook's stop
     button) aborts the running cases; those finished stay recorded.
@@ -406,6 +409,7 @@ def run_study(
         only=only,
         executor=ex,
         rerun_failed=rerun_failed,
+        replace=replace,
         plugins=plugins,
         progress=None if progress else quiet,
         echo=print if progress else (lambda _text: None),

@@ -20,9 +20,12 @@ the traceback when ``SPHKIT_DEBUG=1``.
 from __future__ import annotations
 
 import argparse
+import codecs
 import json
 import os
+import signal
 import sys
+import threading
 import traceback
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -33,7 +36,8 @@ from typing import Any, TextIO
 
 from sphkit import __version__
 from sphkit.components import CATEGORIES, Component
-from sphkit.errors import ConfigError, ExitCode, Problem, RegistryError, SphkitError
+from sphkit.errors import ConfigError, ExitCode, Problem, RegistryError, SphkitError, Terminated, printable
+from sphkit.output import OutputError
 from sphkit.registry import Entry, Registry, build_registry, import_plugin_modules, params_schema
 from sphkit.report import write_report
 from sphkit.run.progress import StudyProgress
@@ -108,7 +112,7 @@ def warnings_on_stderr() -> Iterator[None]:
         warnings.simplefilter("always")
         yield
     for warning in caught:
-        print(f"sphkit: warning: {warning.message}", file=sys.stderr)
+        say(f"sphkit: warning: {warning.message}", sys.stderr)
 
 
 def table(rows: Sequence[Sequence[str]], header: Sequence[str] | None = None, indent: str = "  ") -> str:
@@ -293,6 +297,12 @@ def _study_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--strict", action="store_true", help="count unstable cases as failures in the exit code (default: an outcome)"
     )
+    parser.add_argument(
+        "--replace",
+        action="store_true",
+        help="run again the cases recorded for another configuration, replacing their results "
+        "(without it such a run is refused, naming the cases and what changed)",
+    )
 
 
 def _output_root(study: Study, option: str | None) -> Path | None:
@@ -334,12 +344,16 @@ def study_run(args: argparse.Namespace) -> int:
 
     Exit code 0 when every case reached an outcome (``completed``, or ``unstable``:
     both are results of a study) and the report was written; 1 when a case failed
-    (an exception, an I/O error, a step or time limit) or the study stopped on a
-    fault (a full disk, a lost executor); ``--strict`` counts ``unstable`` as a
-    failure. The first Ctrl-C starts no further case and lets the running ones
-    finish and be recorded; the second aborts them (they are discarded: a resume
-    runs them again). Either way the summary and report of what finished are
-    written and the exit code is 130.
+    (an exception, an I/O error, a step or time limit), the study stopped on a
+    fault (a full disk: at the first write it refuses, a lost executor) or the report
+    could not be written; ``--strict`` counts ``unstable`` as a failure. Results of
+    cases whose configuration changed since they ran are not replaced unless
+    ``--replace`` (exit code 2, naming the cases and the keys that differ). The first
+    Ctrl-C starts no further case and lets the running ones finish and be recorded;
+    the second aborts them (they are discarded: the next run runs them again), as
+    SIGTERM and SIGHUP do at once. Either way the summary of what finished is written
+    (and, after Ctrl-C, the report) and the exit code is 130 (143 for SIGTERM, 129
+    for SIGHUP).
     """
     # imported here: the engine (numba and the compiled kernels) costs every other command a second
     from sphkit.run.scheduler import Interrupts, graceful_interrupts, run_study, select_cases
@@ -350,14 +364,14 @@ def study_run(args: argparse.Namespace) -> int:
     root = _output_root(study, args.output)
     shown = root if root is not None else Path(study.outputs.dir)
     cases = select_cases(study, args.only)
-    print(f"{study.name}: {len(cases)} case(s) into {shown}")
-    sys.stdout.flush()
-    progress = StudyProgress(len(cases), live=False if args.no_progress else None)
+    say(f"{study.name}: {len(cases)} case(s) into {shown}")
+    progress = StudyProgress(len(cases), live=False if args.no_progress else None, echo=say)
+    stop = Interrupts()
 
     def notify(text: str) -> None:
         progress.message(f"sphkit: {text}")
 
-    with graceful_interrupts(Interrupts(), notify) as stop, warnings_on_stderr():
+    with graceful_interrupts(stop, notify), warnings_on_stderr():
         run = run_study(
             study,
             registry,
@@ -369,21 +383,39 @@ def study_run(args: argparse.Namespace) -> int:
             stop=stop,
             progress=progress,
             resume=args.resume,
+            replace=args.replace,
+            echo=say,
         )
-    if not args.no_report and run.results:
-        with warnings_on_stderr():
-            path = write_report(
-                shown, registry, title=study.report.title, claim=study.report.claim, reference_points=study.report.reference_points
+    code = ExitCode.OK
+    stopped_now = stop.signum != signal.SIGINT  # SIGTERM or SIGHUP arrived: no report, their exit code
+    if not args.no_report and run.results and not stopped_now:
+        try:
+            with warnings_on_stderr():
+                path = write_report(
+                    shown, registry, title=study.report.title, claim=study.report.claim, reference_points=study.report.reference_points
+                )
+            say(f"report: {path}")
+        except OutputError as exc:
+            say(
+                f"sphkit: error: the report cannot be written: {exc}. The results are recorded; "
+                f"`sphkit report {shown}` writes it once the fault is mended",
+                sys.stderr,
             )
-        print(f"report: {path}")
+            code = ExitCode.CASES_FAILED
     for r in run.failed:
-        print(f"sphkit: {r.case_id} {r.status}: {r.reason}", file=sys.stderr)
-    if run.interrupted:
-        return ExitCode.INTERRUPTED
+        say(f"sphkit: {r.case_id} {r.status}: {r.reason}", sys.stderr)
+    if run.interrupted or stopped_now:
+        if stopped_now:
+            say(
+                f"sphkit: stopped by {Terminated(stop.signum).name}: the running case(s) were discarded and no "
+                "report was written; run the study again to resume",
+                sys.stderr,
+            )
+        return ExitCode.for_signal(stop.signum)
     if run.fault:
-        print(f"sphkit: error: the study stopped: {run.fault}; run it again to resume", file=sys.stderr)
+        say(f"sphkit: error: the study stopped: {run.fault}; run it again to resume", sys.stderr)
         return ExitCode.CASES_FAILED
-    return ExitCode.CASES_FAILED if run.errors(strict=args.strict) else ExitCode.OK
+    return ExitCode.CASES_FAILED if run.errors(strict=args.strict) else code
 
 
 @command(
@@ -491,7 +523,7 @@ def report(args: argparse.Namespace) -> int:
         )
     registry = load_registry(args)
     with warnings_on_stderr():
-        path = write_report(root, registry, title=args.title)
+        path = write_report(root, registry, title=args.title)  # an I/O fault: an OutputError
     print(f"report: {path}")
     return ExitCode.OK
 
@@ -545,41 +577,144 @@ def main(argv: list[str] | None = None) -> int:
     if args._run is None:  # a group without its subcommand
         args._parser.print_help(sys.stderr)
         return ExitCode.USAGE_ERROR
+    with _plain_terminal(), _stopped_by_signals() as received:
+        code = _run(args)
+        if received and code not in (ExitCode.HANGUP, ExitCode.TERMINATED):
+            # the signal's exception landed where Python could not raise it (a finaliser)
+            stopped = Terminated(received[0])
+            say(f"sphkit: stopped by {stopped.name}", sys.stderr)
+            return stopped.exit_code
+        return code
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return int(args._run(args))
     except ConfigError as exc:
         _report_problems(exc, sys.stderr)
         return exc.exit_code
     except SphkitError as exc:
-        print(f"sphkit: error: {exc}", file=sys.stderr)
+        say(f"sphkit: error: {exc}", sys.stderr)
+        return exc.exit_code
+    except Terminated as exc:
+        say(f"sphkit: stopped by {exc.name}", sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
-        print("sphkit: interrupted", file=sys.stderr)
+        say("sphkit: interrupted", sys.stderr)
         return ExitCode.INTERRUPTED
     except BrokenPipeError:  # e.g. `sphkit plugins list | head`
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return ExitCode.OK
+    except OSError as exc:  # a path or the machine refused: never a bug of sphkit's (exit 3)
+        fault = OutputError(f"{exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else ""), exc.errno)
+        say(f"sphkit: error: {fault}", sys.stderr)
+        return fault.exit_code
     except Exception as exc:  # noqa: BLE001 - the last line of defence
         if os.environ.get(DEBUG_ENV) == "1":
             traceback.print_exc(file=sys.stderr)
         hint = "" if os.environ.get(DEBUG_ENV) == "1" else f" Set {DEBUG_ENV}=1 to see the traceback."
-        print(
+        say(
             f"sphkit: internal error: {type(exc).__name__}: {exc}\n"
             "This is a bug in sphkit or in one of its plugins, not a problem with your input; "
             f"please report it with the command you ran.{hint}",
-            file=sys.stderr,
+            sys.stderr,
         )
         return ExitCode.INTERNAL_ERROR
 
 
+def say(text: str, stream: TextIO | None = None) -> None:
+    """Print a line for the user: control characters from a file or a plugin escaped (shown,
+    never obeyed by the terminal), and nothing raised when the terminal has gone (a hang-up)."""
+    stream = sys.stdout if stream is None else stream
+    try:
+        print(printable(str(text), keep="\n\t"), file=stream, flush=True)
+    except OSError:  # EIO from a terminal that hung up: there is nobody left to tell
+        pass
+
+
+#: What a character the terminal's encoding lacks becomes (anything else: ``?``).
+_ASCII = {"\u2014": "-", "\u2013": "-", "\u00b7": "|", "\u2026": "...", "\u2588": "#", "\u2591": ".",
+          "\u00d7": "x", "\u2192": "->", "\u2264": "<=", "\u2265": ">=", "\u2248": "~", "\u00b2": "^2",
+          "\u00b3": "^3", "\u03c1": "rho", "\u0394": "d", "\u00b1": "+-", "\u2018": "'", "\u2019": "'",
+          "\u201c": '"', "\u201d": '"'}
+_ERRORS = "sphkit-plain"
+
+
+def _plain_text(error: UnicodeError) -> tuple[str, int]:
+    if not isinstance(error, UnicodeEncodeError):
+        raise error
+    text = "".join(_ASCII.get(ch, "?") for ch in error.object[error.start : error.end])
+    return text, error.end
+
+
+@contextmanager
+def _plain_terminal() -> Iterator[None]:
+    """On a terminal (or pipe) whose encoding cannot show every character sphkit writes (an
+    ASCII locale: ``LC_ALL=C``), the rest is written in plain letters (``—`` as ``-``, the
+    bars' blocks as ``#``), never an error."""
+    codecs.register_error(_ERRORS, _plain_text)
+    changed = []
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        encoding = getattr(stream, "encoding", None) or "utf-8"
+        try:
+            "\u2014\u2588".encode(encoding)
+            continue
+        except (UnicodeEncodeError, LookupError):
+            pass
+        if reconfigure is not None:
+            changed.append((stream, stream.errors))
+            reconfigure(errors=_ERRORS)
+    try:
+        yield
+    finally:
+        for stream, errors in changed:
+            try:
+                getattr(stream, "reconfigure")(errors=errors)
+            except (ValueError, OSError):
+                pass
+
+
+@contextmanager
+def _stopped_by_signals() -> Iterator[list[int]]:
+    """SIGTERM and SIGHUP end any command as an exception (a message and the signal's exit
+    code, after the clean-ups of an interrupt), not silently; ``study run`` handles them
+    itself while its cases run (:func:`~sphkit.run.scheduler.graceful_interrupts`). The
+    signals received are listed in what it yields: one whose exception landed in a
+    finaliser (where Python prints and drops it; not printed here) still decides the exit
+    code."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        received.append(int(signum))
+        raise Terminated(signum)
+
+    def unraisable(info: sys.UnraisableHookArgs) -> None:
+        if not issubclass(info.exc_type, Terminated):
+            previous_hook(info)
+
+    previous = {signum: signal.signal(signum, stop) for signum in (signal.SIGTERM, signal.SIGHUP)}
+    previous_hook, sys.unraisablehook = sys.unraisablehook, unraisable
+    try:
+        yield received
+    finally:
+        for signum, action in previous.items():
+            signal.signal(signum, signal.SIG_DFL if action is None else action)
+        if sys.unraisablehook is unraisable:
+            sys.unraisablehook = previous_hook
+
+
 def _report_problems(exc: ConfigError, stream: TextIO) -> None:
     for problem in exc.problems:
-        print(problem.format(), file=stream)
+        say(problem.format(), stream)
     n = len(exc.problems)
     files = {p.file for p in exc.problems if p.file}
     where = f" in {files.pop()}" if len(files) == 1 else ""
-    print(f"{n} problem{'s' if n != 1 else ''} found{where}", file=stream)
+    say(f"{n} problem{'s' if n != 1 else ''} found{where}", stream)
 
 
 if __name__ == "__main__":

@@ -17,20 +17,48 @@ class ExitCode(IntEnum):
     OK = 0
     #: The command ran, but some of its work failed: a case failed (an exception, an I/O
     #: error) or was stopped at a limit, or the study stopped on a fault (a full disk, a lost
-    #: executor). An unstable case is an outcome, not a failure, unless ``--strict``.
+    #: executor); or the machine refused to write (a full disk, a read-only file system, no
+    #: permission). An unstable case is an outcome, not a failure, unless ``--strict``.
     CASES_FAILED = 1
     #: The input was wrong: a study file, a component name, a parameter.
     USAGE_ERROR = 2
     #: A bug in sphkit or a plugin; the message says where to report it.
     INTERNAL_ERROR = 3
-    #: Interrupted by the user (SIGINT).
+    #: Interrupted by the user (SIGINT, Ctrl-C).
     INTERRUPTED = 130
+    #: Stopped by SIGHUP (the terminal went away): 128 + 1, as the shell reports it.
+    HANGUP = 129
+    #: Stopped by SIGTERM (``timeout``, a CI runner, ``kill``): 128 + 15.
+    TERMINATED = 143
+
+    @classmethod
+    def for_signal(cls, signum: int) -> ExitCode:
+        """The exit code of a command a signal stopped: ``128 + signum``, as a shell gives it."""
+        return {2: cls.INTERRUPTED, 1: cls.HANGUP, 15: cls.TERMINATED}.get(int(signum), cls.INTERRUPTED)
 
 
 class SphkitError(Exception):
     """Base of every error a user can act on."""
 
     exit_code: ExitCode = ExitCode.USAGE_ERROR
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP arrived: what is running stops now, as after a second Ctrl-C (a
+    :class:`KeyboardInterrupt`, so that every clean-up of an interrupt runs), and the
+    command ends with the signal's exit code."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = int(signum)
+
+    @property
+    def name(self) -> str:
+        return {1: "SIGHUP", 15: "SIGTERM"}.get(self.signum, f"signal {self.signum}")
+
+    @property
+    def exit_code(self) -> ExitCode:
+        return ExitCode.for_signal(self.signum)
 
 
 @dataclass(frozen=True)
@@ -78,14 +106,41 @@ class Problem:
 
 
 def format_path(path: tuple[str | int, ...]) -> str:
-    """Render a key path as ``a.b[2].c``."""
+    """Render a key path as ``a.b[2].c`` (a key with a control character in it escaped, see
+    :func:`printable`)."""
     out = ""
     for part in path:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += ("." if out else "") + str(part)
+            out += ("." if out else "") + printable(str(part))
     return out or "<root>"
+
+
+_ESCAPES = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\x1b": "\\e", "\0": "\\0"}
+
+
+def printable(text: str, *, quoted: bool = False, keep: str = "") -> str:
+    """``text`` with every character a terminal would act on (ESC, the other control
+    characters, bidirectional overrides) written as a YAML escape (``\\e``, ``\\n``,
+    ``\\x7f``, ``\\u202e``), so that a name or value from a file is shown, never obeyed.
+    ``quoted``: for the inside of a double-quoted YAML string (backslash and ``"`` escaped
+    too); ``keep``: characters left as they are (a message's own line breaks)."""
+    out = []
+    for ch in text:
+        if (ch.isprintable() or ch in keep) and not (quoted and ch in '\\"'):
+            out.append(ch)
+        elif ch in _ESCAPES:
+            out.append(_ESCAPES[ch])
+        elif quoted and ch in '\\"':
+            out.append("\\" + ch)
+        elif ord(ch) < 0x100:
+            out.append(f"\\x{ord(ch):02x}")
+        elif ord(ch) < 0x10000:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(f"\\U{ord(ch):08x}")
+    return "".join(out)
 
 
 @dataclass

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import errno
 import io
 import json
 import math
@@ -31,11 +32,35 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.errors import SphkitError
+from sphkit.errors import ExitCode, SphkitError
+
+#: Error numbers that put the fault on the machine, not on the path asked for: a full disk
+#: or quota, a read-only or failing file system, no permission, no memory.
+MACHINE_FAULTS = frozenset(
+    {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EACCES, errno.EPERM, errno.EFBIG, errno.ENOMEM}
+)
 
 
 class OutputError(SphkitError):
-    """A result file could not be written (permissions, disk full, ...)."""
+    """A result file could not be written (permissions, disk full, ...).
+
+    ``errno`` is the operating system's error number, when there was one. A fault of the
+    machine (:data:`MACHINE_FAULTS`) ends a command with exit code 1 and stops a study at
+    once (every case after it would fail the same way); any other (a path that is not a
+    directory, a name too long) is the input's: exit code 2.
+    """
+
+    def __init__(self, message: str, errno: int | None = None) -> None:
+        super().__init__(message)
+        self.errno = errno
+        self.exit_code = ExitCode.CASES_FAILED if self.machine_fault else ExitCode.USAGE_ERROR
+
+    def __reduce__(self) -> tuple[Any, ...]:  # raised in worker processes, re-raised here
+        return (type(self), (str(self), self.errno))
+
+    @property
+    def machine_fault(self) -> bool:
+        return self.errno in MACHINE_FAULTS
 
 
 def current_umask() -> int:
@@ -73,7 +98,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
                 pass
             raise
     except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}", exc.errno) from None
 
 
 def atomic_write_text(path: Path, text: str) -> None:

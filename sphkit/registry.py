@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import inspect
 import os
 import types
 import typing
@@ -25,7 +26,7 @@ from pydantic import BaseModel, ValidationError
 
 from sphkit import hookspecs
 from sphkit.components import CATEGORIES, NAME_PATTERN, Component, ParamsModel
-from sphkit.errors import DuplicateComponentError, RegistryError, SphkitError, UnknownComponentError
+from sphkit.errors import DuplicateComponentError, RegistryError, SphkitError, UnknownComponentError, printable
 
 ENTRY_POINT_GROUP = "sphkit"
 #: Comma-separated entry-point names (or distribution names) not to load.
@@ -96,8 +97,8 @@ class Registry:
                 f"{where} has category {category!r}; expected one of {', '.join(CATEGORIES)}"
             )
         name = getattr(component, "name", None)
-        if not isinstance(name, str) or not NAME_PATTERN.match(name):
-            raise RegistryError(f"{where} has name {name!r}; a component name is snake_case, e.g. 'cubic_spline'")
+        if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+            raise RegistryError(f"{where} has name {printable(repr(name))}; a component name is snake_case, e.g. 'cubic_spline'")
         for attr in ("description", "reference"):
             value = getattr(component, attr, None)
             if not isinstance(value, str) or not value.strip():
@@ -116,6 +117,9 @@ class Registry:
             pass  # required parameters are allowed
         except Exception as exc:  # a model that cannot even be validated
             raise RegistryError(f"{where} ({name}): its Params model is broken: {exc}") from exc
+        mismatches = mismatched_methods(component)
+        if mismatches:
+            raise RegistryError(f"{where} ({name}) does not fit its base class: " + "; ".join(mismatches))
 
     # -- reading ---------------------------------------------------------------
 
@@ -167,6 +171,78 @@ class Registry:
         return sum(len(t) for t in self._entries.values())
 
 
+def mismatched_methods(component: type[Component]) -> list[str]:
+    """How the methods a component defines differ from those of sphkit's base classes it
+    overrides, in words: a method that takes fewer (or other required) arguments than sphkit
+    passes it, a method where sphkit reads a property or a value, a value where it calls a
+    method. Checked when the component is registered, so that a plugin's mistake is a
+    refusal naming it, not a ``TypeError`` in the middle of a run."""
+    found = []
+    for klass in component.__mro__:
+        if _is_sphkit_class(klass) or klass is object:
+            continue
+        for attr, mine in vars(klass).items():
+            if attr.startswith("_"):
+                continue
+            base = next((c for c in component.__mro__ if _is_sphkit_class(c) and attr in vars(c)), None)
+            if base is None:
+                continue  # the component's own addition
+            problem = _mismatch(vars(base)[attr], mine)
+            if problem:
+                found.append(f"{attr}: {problem} ({base.__name__}.{attr}{_signature_text(vars(base)[attr])})")
+    return found
+
+
+def _is_sphkit_class(klass: type) -> bool:
+    return klass.__module__ == "sphkit" or klass.__module__.startswith("sphkit.")
+
+
+def _plain_function(attr: Any) -> Any:
+    return attr.__func__ if isinstance(attr, staticmethod | classmethod) else attr
+
+
+def _mismatch(base: Any, mine: Any) -> str | None:
+    if isinstance(base, property):
+        if isinstance(mine, property) or not callable(_plain_function(mine)):
+            return None  # a property, or a plain value in its place
+        return "sphkit reads it as a property, and this class makes it a method"
+    base_function = _plain_function(base)
+    if not inspect.isfunction(base_function):
+        return None  # a class attribute: any value of the plugin's
+    mine_function = _plain_function(mine)
+    if isinstance(mine, property):
+        return "sphkit calls it as a method, and this class makes it a property"
+    if not callable(mine_function):
+        return f"sphkit calls it as a method, and this class sets it to {printable(repr(mine))[:40]}"
+    try:
+        wanted = inspect.signature(base_function)
+        given = inspect.signature(mine_function)
+    except (TypeError, ValueError):
+        return None  # a signature Python cannot read (a builtin): not checkable
+    positional = [
+        p for p in wanted.parameters.values() if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
+    ]
+    if any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in wanted.parameters.values()):
+        return None
+    drop_self = not isinstance(base, staticmethod) and not isinstance(mine, staticmethod)
+    args = [object()] * (len(positional) - (0 if not drop_self else 1))
+    bound_self = [object()] if drop_self else []
+    try:
+        given.bind(*bound_self, *args)
+    except TypeError:
+        return f"takes {mine_function.__name__}{given}, which cannot be called as sphkit calls it"
+    return None
+
+
+def _signature_text(attr: Any) -> str:
+    if isinstance(attr, property):
+        return " is a property"
+    try:
+        return str(inspect.signature(_plain_function(attr)))
+    except (TypeError, ValueError):
+        return ""
+
+
 def _qualname(obj: Any) -> str:
     module = getattr(obj, "__module__", "?")
     return f"{module}.{getattr(obj, '__qualname__', repr(obj))}"
@@ -201,10 +277,17 @@ def import_plugin_modules(names: Iterable[str], where: str = "") -> list[Any]:
     for name in names:
         try:
             modules.append(importlib.import_module(name))
-        except Exception as exc:  # noqa: BLE001 - any failure to import is the user's to fix
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - any failure to import is the user's to fix
             who = f"{where} cannot" if where else "cannot"
-            raise SphkitError(f"{who} import the plugin module {name!r}: {type(exc).__name__}: {exc}") from None
+            raise SphkitError(f"{who} import the plugin module {name!r}: {_failure(exc)}") from None
     return modules
+
+
+def _failure(exc: BaseException) -> str:
+    """A plugin's exception in words (a ``SystemExit`` says that the plugin tried to exit)."""
+    if isinstance(exc, SystemExit):
+        return f"it called sys.exit({printable(repr(exc.code))})"
+    return printable(f"{type(exc).__name__}: {exc}")
 
 
 def build_registry(
@@ -244,18 +327,17 @@ def build_registry(
                 continue
             try:
                 module = ep.load()
-            except Exception as exc:  # noqa: BLE001 - a broken plugin must not stop the others
+            except (Exception, SystemExit) as exc:  # noqa: BLE001 - a broken plugin must not stop the others
                 warnings.warn(
-                    f"sphkit plugin {label} ({ep.value}) failed to import and was skipped: "
-                    f"{type(exc).__name__}: {exc}",
+                    f"sphkit plugin {label} ({ep.value}) failed to import and was skipped: {_failure(exc)}",
                     PluginLoadWarning,
                     stacklevel=2,
                 )
                 continue
             if pm.is_registered(module):
                 continue
-            pm.register(module, name=label)
-            labels[id(module)] = label
+            if _register(pm, module, label):
+                labels[id(module)] = label
         for name in sorted(disabled - known):
             warnings.warn(
                 f"{DISABLE_ENV} names {name!r}, which is no installed plugin, so it disables nothing; "
@@ -265,8 +347,8 @@ def build_registry(
             )
     for plugin in plugins:
         label = getattr(plugin, "__name__", None) or type(plugin).__name__
-        pm.register(plugin, name=label)
-        labels[id(plugin)] = label
+        if _register(pm, plugin, label):
+            labels[id(plugin)] = label
 
     registry = Registry(strict=strict)
     # Call each plugin's hook separately so the registry knows who provides what.
@@ -282,15 +364,40 @@ def build_registry(
                 PluginLoadWarning,
                 stacklevel=2,
             )
-        except Exception as exc:  # noqa: BLE001
+        except (Exception, SystemExit) as exc:  # noqa: BLE001
             warnings.warn(
-                f"sphkit plugin {registry._provider} failed while registering and was skipped: "
-                f"{type(exc).__name__}: {exc}",
+                f"sphkit plugin {registry._provider} failed while registering and was skipped: {_failure(exc)}",
                 PluginLoadWarning,
                 stacklevel=2,
             )
     registry._provider = "<direct>"
     return registry
+
+
+def _register(pm: pluggy.PluginManager, plugin: Any, label: str) -> bool:
+    """Register ``plugin``'s hooks; a hook that does not match its specification (e.g.
+    ``sphkit_register(registry, extra)``) is a :class:`PluginLoadWarning` and the plugin
+    is skipped."""
+    try:
+        pm.register(plugin, name=label)
+    except pluggy.PluginValidationError as exc:
+        lines = [printable(line) for line in str(exc).splitlines()[1:] if line.strip()]
+        specs = ", ".join(
+            f"{name}({', '.join(inspect.signature(getattr(hookspecs, name)).parameters)})"
+            for name in dir(hookspecs)
+            if name.startswith("sphkit_")
+        )
+        warnings.warn(
+            f"sphkit plugin {label} was skipped: its hook does not match sphkit's ({'; '.join(lines)}); "
+            f"sphkit calls {specs}",
+            PluginLoadWarning,
+            stacklevel=3,
+        )
+        return False
+    except ValueError as exc:  # the same object under two names, or a name taken
+        warnings.warn(f"sphkit plugin {label} was skipped: {printable(str(exc)).splitlines()[0]}", PluginLoadWarning, stacklevel=3)
+        return False
+    return True
 
 
 def params_schema(component: type[Component]) -> list[dict[str, Any]]:

@@ -29,6 +29,7 @@ the report, so that ``sphkit report DIR`` decides the same rules again.
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import math
 import xml.etree.ElementTree as ET
 from collections import defaultdict
@@ -41,7 +42,7 @@ import numpy as np
 import pandas as pd
 
 from sphkit import convergence, pareto
-from sphkit.output import atomic_write_text, read_json, read_table, read_vtu, write_json
+from sphkit.output import OutputError, atomic_write_bytes, atomic_write_text, read_json, read_table, read_vtu, write_json
 from sphkit.registry import Registry
 from sphkit.run.casedir import CaseResult, collect_results
 from sphkit.scene import ReportHints
@@ -152,7 +153,40 @@ def write_report(
     or their mappings); ``None`` decides the rules stored by the last report of ``root``.
     ``reference_points`` is the study's ``report.reference_points`` (a CSV file of another
     code's runs, :func:`sphkit.pareto.read_reference_points`), stored the same way.
+
+    Raises
+    ------
+    OutputError
+        When a file of the report cannot be written (a read-only root, a full disk),
+        naming it; the figures and ``report.md`` are each written whole or not at all.
     """
+    try:
+        return _write_report(root, registry, title, claim, reference_points)
+    except OSError as exc:  # matplotlib writing a figure, a directory that cannot be made
+        where = f" {exc.filename}" if exc.filename else f" the report in {root}"
+        raise OutputError(f"cannot write{where}: {exc.strerror or exc}", exc.errno) from None
+
+
+def _save_figure(fig: Any, path: Path) -> None:
+    """Save ``fig`` as a PNG at ``path`` through an atomic write (a full disk leaves the
+    earlier figure, not half of a new one), and close it."""
+    import matplotlib.pyplot as plt
+
+    try:
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=110)
+        atomic_write_bytes(path, buffer.getvalue())
+    finally:
+        plt.close(fig)
+
+
+def _write_report(
+    root: Path,
+    registry: Registry | None,
+    title: str | None,
+    claim: Sequence[Any] | None,
+    reference_points: str | None,
+) -> Path:
     import matplotlib  # here, not at the top: matplotlib takes a second to import and only the report needs it
 
     matplotlib.use("Agg")
@@ -586,8 +620,7 @@ def _figure_noise(members: list[_Case], label: str, path: Path) -> tuple[str, Pa
     ax.set_title(f"particle noise ({label})")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, path)
     return f"Particle noise against time, {label} (log scale).", path
 
 
@@ -667,8 +700,7 @@ def _figure_initial_and_error(members: list[_Case], primary: str, path: Path, la
     ax1.set_title(f"{primary} against time")
     ax1.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, path)
     return f"Initial particles and {primary} against time ({label}); x marks where an unstable case stopped.", path
 
 
@@ -757,8 +789,7 @@ def _figure_particles(members: list[_Case], hints: ReportHints, path: Path, labe
             ax.set_title(title, fontsize=9)
             ax.tick_params(labelsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, path)
     return (
         f"Particles at the output times ({label}); dashed: the analytic reference; red: the last good state of "
         "a case the watchdog stopped.",
@@ -802,8 +833,7 @@ def _figure_series(members: list[_Case], title: str, cols: tuple[str, ...], refs
     ax.set_title(title)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, path)
     return title[0].upper() + title[1:] + ".", path
 
 
@@ -829,6 +859,5 @@ def _figure_speed(cases: list[_Case], primary: str | None, path: Path) -> tuple[
         ax.grid(True, which="both", alpha=0.3)
     ax0.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, path)
     return "Speed against error: every completed case's error against its wall time and particle count (lower left is better).", path

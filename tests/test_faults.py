@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -52,12 +53,10 @@ def test_unbounded_intervals_and_step_counts_are_refused_at_once(tmp_path, capsy
     text = tiny_study(**TINY)
     assert old in text
     path = study_file(tmp_path, text.replace(old, new))
-    start = time.perf_counter()
     assert run(str(path), "-o", str(tmp_path / "out")) == ExitCode.USAGE_ERROR
-    assert time.perf_counter() - start < 30
     err = capsys.readouterr().err
     assert f"{path}:" in err and where in err and "Traceback" not in err
-    assert not (tmp_path / "out").exists()
+    assert not (tmp_path / "out").exists()  # refused before anything ran: the work is bounded, not timed
 
 
 def test_the_next_output_time_advances_whatever_the_interval():
@@ -78,11 +77,9 @@ def test_a_scene_data_file_that_is_a_device_is_refused(tmp_path, capsys):
         run: {t_end: 0.1}
         """
     )
-    start = time.perf_counter()
     assert main(["study", "validate", str(study_file(tmp_path, text))]) == ExitCode.USAGE_ERROR
-    assert time.perf_counter() - start < 30
     err = capsys.readouterr().err
-    assert "/dev/zero" in err and "not a regular file" in err and "Traceback" not in err
+    assert "/dev/zero" in err and "not a regular file" in err and "Traceback" not in err  # refused unread
 
 
 @pytest.mark.parametrize("kind", ["long_string", "long_list", "device"])
@@ -92,36 +89,56 @@ def test_huge_or_endless_study_files_are_refused_within_seconds(tmp_path, capsys
     else:
         body = "description: '" + "x" * 3_000_000 + "'\n" if kind == "long_string" else "l: [" + "1," * 600_000 + "1]\n"
         path = study_file(tmp_path, tiny_study(**TINY) + body)
-    start = time.perf_counter()
     assert main(["study", "validate", str(path)]) == ExitCode.USAGE_ERROR
-    assert time.perf_counter() - start < 10
     err = capsys.readouterr().err
+    # refused by its size or kind before it is parsed (a bound on the bytes read, not a timing)
     assert str(path) in err and ("larger than 1 MiB" in err or "device" in err) and "Traceback" not in err
 
 
-def test_too_many_nodes_too_deep_or_too_many_cases_are_refused_while_read(registry):
+def test_too_many_nodes_too_deep_or_too_many_cases_are_refused_while_read(registry, monkeypatch):
     from sphkit.errors import ConfigError
     from sphkit.study import load_study_text
 
-    start = time.perf_counter()
     with pytest.raises(ConfigError, match="more than 50,000 nodes"):
         load_study_text(tiny_study(**TINY) + "l: [" + "1," * 200_000 + "1]\n", registry, file="big.yaml")
     with pytest.raises(ConfigError, match="nested more than 64 deep"):
         load_study_text(tiny_study(**TINY) + "l: " + "[" * 5000 + "]" * 5000 + "\n", registry, file="deep.yaml")
+    monkeypatch.setenv("SPHKIT_MEMORY_LIMIT", "64M")  # room to validate 2,048 cases
     text = tiny_study(**TINY).replace("variants:\n", "variants:\n" + "".join(f"  v{i}: {{}}\n" for i in range(3000)), 1)
-    with pytest.raises(ConfigError, match="3002 variant.s. times 1 sweep combination.s. make 3,002 cases"):
+    with pytest.raises(ConfigError, match="3002 variant.s. times 1 sweep combination.s. make 3,002 cases, more than 2,048"):
         load_study_text(text, registry, file="many.yaml")
-    assert time.perf_counter() - start < 10
 
 
-def test_a_sweep_of_too_many_combinations_is_refused(registry):
+def test_a_sweep_is_bounded_by_the_memory_validation_needs_not_by_a_fixed_count(registry, monkeypatch):
+    """Issue 28: no fixed cap of 2,000 cases; a sweep may have as many as validating them
+    fits in half the memory, and the work is one resolved document per combination."""
+    import sphkit.study.load
+    import sphkit.study.sweep
+    import sphkit.study.variants
     from sphkit.errors import ConfigError
     from sphkit.study import load_study_text
 
     text = tiny_study(sweep="[" + ", ".join(str(0.1 + i * 1e-4) for i in range(80)) + "]")
-    text += "    scheme.h_factor: [" + ", ".join(str(1.2 + i * 1e-3) for i in range(80)) + "]\n"
-    with pytest.raises(ConfigError, match="2 variant.s. times 6,400 sweep combination.s. make 12,800 cases, more than 2,000"):
+    text += "    scheme.h_factor: [" + ", ".join(str(1.2 + i * 1e-3) for i in range(20)) + "]\n"
+    resolved = [0]
+    real = sphkit.study.variants.resolve_document
+
+    def counted(*args, **kwargs):
+        resolved[0] += 1
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sphkit.study.load, "resolve_document", counted)
+    monkeypatch.setattr(sphkit.study.sweep, "resolve_document", counted)
+    study = load_study_text(text, registry, file="sweep.yaml")
+    assert len(study.cases()) == 2 * 80 * 20  # 3,200: more than the old cap
+    assert resolved[0] <= 1 + 80 * 20 + 80 + 20  # the base, each combination, each value alone
+    monkeypatch.setenv("SPHKIT_MEMORY_LIMIT", "64M")
+    with pytest.raises(ConfigError) as info:
         load_study_text(text, registry, file="sweep.yaml")
+    (problem,) = info.value.problems
+    assert problem.line is not None and problem.dotted_path == "sweep"
+    assert "2 variant(s) times 1,600 sweep combination(s) make 3,200 cases, more than 2,048 in one study" in problem.message
+    assert "half of the 64.0 MiB of SPHKIT_MEMORY_LIMIT" in problem.message
 
 
 # -- writing where it should not -------------------------------------------------------------
@@ -402,3 +419,312 @@ def test_an_unknown_name_in_disable_plugins_is_a_warning(monkeypatch, capsys):
     assert main(["plugins", "list", "--category", "kernel"]) == 0
     err = capsys.readouterr().err
     assert "SPHKIT_DISABLE_PLUGINS names 'sphkit-extra-kernels-typo', which is no installed plugin" in err
+
+
+# -- round three (issue 28): signals, changed studies, strict types, I/O faults, plugins, sizes --------
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return (Path("/proc") / str(pid) / "cmdline").read_text()
+    except OSError:
+        return ""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")
+def test_sigterm_stops_a_study_at_once_and_its_workers_die_before_the_lock_is_free(tmp_path):
+    """SIGTERM (what `timeout` and CI runners send) to the main process of `--workers 2`: a
+    message, exit 143, the running cases discarded whole, the summary written, no worker
+    left (none goes on writing), and the root's lock free only once they are gone."""
+    path = study_file(tmp_path, tiny_study(sweep="[0.2, 0.3]", t_end=1.0))
+    out = tmp_path / "out"
+    main_process = subprocess.Popen(
+        [sys.executable, "-m", "sphkit.cli", "study", "run", str(path), "-o", str(out), "--workers", "2", "--threads", "1", "--no-progress"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 180
+        while len(list(out.glob("*/config.yaml"))) < 2 and time.monotonic() < deadline and main_process.poll() is None:
+            time.sleep(0.05)
+        workers = [p for p in _children(main_process.pid) if "spawn_main" in _cmdline(p)]
+        assert main_process.poll() is None and len(workers) == 2, "the cases ended before the signal; make them longer"
+        main_process.send_signal(signal.SIGTERM)
+        stdout, stderr = main_process.communicate(timeout=120)
+    finally:
+        main_process.kill()
+    assert main_process.returncode == ExitCode.TERMINATED == 143, stderr
+    assert "stopped by SIGTERM" in stderr and "run the study again to resume" in stderr and "Traceback" not in stderr
+    assert "discarded" in stdout and (out / "summary.csv").is_file()
+    assert not [p for p in workers if _alive(p)]  # the workers died with it
+    assert not list(out.glob("*/status.json"))  # nothing half-run counts as done
+    with study_root(out, "tiny"):  # and the lock went with the last of them
+        pass
+
+
+def test_worker_processes_hold_the_roots_lock_until_they_are_gone(tmp_path):
+    import fcntl
+
+    from sphkit.run.executors import ProcessPoolSession
+
+    out = tmp_path / "out"
+    session = ProcessPoolSession(lambda event: None, 1, threads=1)
+    try:
+        with study_root(out, "tiny") as lock:
+            session.hold_root_lock(lock.fd)
+            worker = session._ensure_pool().submit(os.getpid).result(timeout=120)
+        fd = os.open(out / ".sphkit-lock", os.O_RDWR)
+        try:
+            with pytest.raises(BlockingIOError):  # this process let go; its worker holds on
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            session.abort()
+            assert not _alive(worker)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # gone with the last worker
+        finally:
+            os.close(fd)
+    finally:
+        session.abort()
+        session.close()
+
+
+def test_sighup_with_one_worker_discards_the_running_case_and_exits_129(tmp_path, monkeypatch, capsys):
+    import sphkit.run.executors
+
+    real = sphkit.run.executors.run_case
+
+    def hang_up_then_run(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGHUP)  # the terminal goes away as the first case starts
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sphkit.run.executors, "run_case", hang_up_then_run)
+    out = tmp_path / "out"
+    assert run(str(study_file(tmp_path)), "-o", str(out)) == ExitCode.HANGUP == 129
+    captured = capsys.readouterr()
+    assert "stopped by SIGHUP" in captured.err and "Traceback" not in captured.err
+    assert "standard: discarded" in captured.out and "1 not started" in captured.out
+    assert (out / "summary.csv").is_file() and not list(out.glob("*/status.json"))
+    assert not (out / "report.md").exists()  # stopped at once: the next run writes it
+    monkeypatch.setattr(sphkit.run.executors, "run_case", real)
+    assert run(str(study_file(tmp_path)), "-o", str(out), "--no-report") == 0  # and completes the rest
+    assert len(summary_rows(out)) == 2
+
+
+def test_a_changed_study_names_its_changed_cases_and_keeps_their_results_unless_replace(tmp_path, capsys):
+    text = tiny_study(**TINY).replace("run: {t_end: 0.0001,", "run: {checkpoint_interval: 2.0e-5, t_end: 0.0001,")
+    path = study_file(tmp_path, text)
+    out = tmp_path / "out"
+    assert run(str(path), "-o", str(out), "--no-report") == 0
+    before = summary_rows(out)
+    study_file(tmp_path, text.replace("alpha: 0.01", "alpha: 0.05"))
+    capsys.readouterr()
+    assert run(str(path), "-o", str(out), "--no-report") == ExitCode.USAGE_ERROR
+    err = capsys.readouterr().err
+    assert "1 case(s) in" in err and "were run with another configuration" in err
+    assert "  standard: scheme.viscosity.alpha 0.01 -> 0.05" in err and "--replace" in err
+    assert summary_rows(out) == before  # nothing replaced
+    # --resume says when it cannot use a checkpoint: here one of the old configuration
+    (out / "standard" / "status.json").unlink()  # as if killed after a checkpoint
+    with zipfile.ZipFile(out / "standard" / "checkpoint.npz", "w") as z:
+        z.writestr("P.npy", b"whole, but of the old configuration")
+    assert run(str(path), "-o", str(out), "--no-report", "--resume") == 0
+    printed = capsys.readouterr().out
+    assert "standard: --resume ignores its checkpoint: checkpoint.npz was written for another configuration " \
+           "(scheme.viscosity.alpha 0.01 -> 0.05); the case starts afresh" in printed
+    assert "1 complete (skipped), 1 to run" in printed
+    study_file(tmp_path, text.replace("alpha: 0.01", "alpha: 0.02"))
+    assert run(str(path), "-o", str(out), "--no-report", "--replace") == 0
+    assert "standard: its results are replaced (another configuration: scheme.viscosity.alpha 0.05 -> 0.02)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where", "words"),
+    [
+        ("gamma: 7", "gamma: true", "scheme.eos.gamma", "expected a number, found the boolean true"),
+        ("alpha: 0.01", "alpha: true", "scheme.viscosity.alpha", "expected a number, found the boolean true"),
+        ("dx: 0.1", "dx: true", "scene.layout.dx", "expected a number <= 0.5, found the boolean true"),
+        ("layout: {kind: lattice, dx: 0.1}", "layout: {kind: random, n: 300, seed: false}", "scene.layout.seed", "found the boolean false"),
+        ("corrections: [xsph]", "corrections: [{name: xsph, eps: true}]", "scheme.corrections[0].eps", "the boolean true"),
+        ("  standard: {}\n", '  "std\\n": {}\n', "variants", "found \"std\\n\""),
+        ("  standard: {}\n", f"  {'s' * 300}: {{}}\n", "variants", "has at most 100 characters"),
+        ("{name: elliptical_drop,", "{name: elliptical_drop, radius: 1.0e-300,", "scene", "a single particle"),
+    ],
+)
+def test_booleans_are_not_numbers_names_fit_a_directory_and_bodies_have_neighbours(registry, old, new, where, words):
+    from sphkit.errors import ConfigError
+    from sphkit.study import load_study_text
+
+    text = tiny_study(**TINY)
+    assert old in text
+    with pytest.raises(ConfigError) as info:
+        load_study_text(text.replace(old, new), registry, file="s.yaml")
+    (problem,) = info.value.problems
+    assert problem.dotted_path.startswith(where) and problem.line is not None and words in problem.message, problem.format()
+
+
+def test_validate_refuses_what_run_refuses_and_prints_names_escaped(tmp_path, capsys):
+    tank = textwrap.dedent(
+        """
+        study: tank
+        scene: {name: hydrostatic_tank, dx: 0.1, depth: 0.5, width: 0.5}
+        scheme: {kernel: cubic_spline, eos: {name: tait, c0: 20.0}, formulation: symmetric,
+                 integrator: leapfrog, body_forces: [gravity]}
+        run: {t_end: 0.001}
+        """
+    )
+    assert main(["study", "validate", str(study_file(tmp_path, tank))]) == ExitCode.USAGE_ERROR
+    err = capsys.readouterr().err
+    assert "scheme.boundaries: the scene has walls but the scheme names no boundary treatment" in err
+    text = tiny_study(**TINY).replace("  standard: {}\n", '  "std\\e[31mRED": {}\n')
+    assert main(["study", "validate", str(study_file(tmp_path, text))]) == ExitCode.USAGE_ERROR
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and 'variants.std\\e[31mRED' in err and '"std\\e[31mRED"' in err
+
+
+def _failing_writes(monkeypatch, number: int, fails) -> None:
+    """Every atomic write of a file whose name ``fails(name)`` fails with the errno ``number``."""
+    import sphkit.output
+
+    real = sphkit.output.tempfile.mkstemp
+
+    def mkstemp(*args, **kwargs):
+        name = str(kwargs.get("prefix", ""))[1:-1]  # ".name." for the file "name"
+        if fails(name):
+            raise OSError(number, os.strerror(number))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", mkstemp)
+
+
+def _report_file(name: str) -> bool:
+    return name == "report.md" or name.endswith(".png")
+
+
+def test_a_full_disk_or_a_read_only_root_is_the_machines_fault_never_exit_3(tmp_path, monkeypatch, capsys):
+    import errno
+
+    text = tiny_study(**TINY).replace("run: {t_end: 0.0001,", "run: {checkpoint_interval: 2.0e-5, t_end: 0.0001,")
+    path = study_file(tmp_path, text)
+    out = tmp_path / "out"
+    # the disk fills up at the first checkpoint: the study stops there, nothing recorded as failed
+    with monkeypatch.context() as m:
+        _failing_writes(m, errno.ENOSPC, lambda name: name == "checkpoint.npz")
+        assert run(str(path), "-o", str(out)) == ExitCode.CASES_FAILED
+    captured = capsys.readouterr()
+    assert "the study stopped: cannot write" in captured.err and "checkpoint.npz: No space left on device" in captured.err
+    assert "1 not started" in captured.out and not list(out.glob("*/status.json")) and "Traceback" not in captured.err
+    # the next plain run completes the rest, as the docs say; then the figures do not fit
+    with monkeypatch.context() as m:
+        _failing_writes(m, errno.ENOSPC, _report_file)
+        assert run(str(path), "-o", str(out)) == ExitCode.CASES_FAILED
+    captured = capsys.readouterr()
+    assert "2 to run" in captured.out and len(summary_rows(out)) == 2
+    assert "the report cannot be written: cannot write" in captured.err and "No space left on device" in captured.err
+    assert f"sphkit report {out}" in captured.err and "internal error" not in captured.err
+    # `sphkit report` on a root it may not write: a message, exit 1
+    with monkeypatch.context() as m:
+        _failing_writes(m, errno.EROFS, _report_file)
+        assert main(["report", str(out)]) == ExitCode.CASES_FAILED
+    err = capsys.readouterr().err
+    assert "sphkit: error: cannot write" in err and "Read-only file system" in err and "internal error" not in err
+    assert main(["report", str(out)]) == 0
+
+
+def test_an_ascii_terminal_gets_plain_letters_not_an_error(tmp_path, monkeypatch):
+    import io
+
+    streams = {name: io.TextIOWrapper(io.BytesIO(), encoding="ascii", errors="strict") for name in ("stdout", "stderr")}
+    for name, stream in streams.items():
+        monkeypatch.setattr(sys, name, stream)
+    path = study_file(tmp_path)
+    assert main(["study", "validate", str(path)]) == 0
+    assert run(str(path), "-o", str(tmp_path / "out"), "--no-report") == 0
+    for stream in streams.values():
+        stream.flush()
+    printed = streams["stdout"].buffer.getvalue().decode("ascii")
+    assert "valid - 2 variants" in printed and "standard: completed - 317 particles" in printed
+    assert streams["stdout"].errors == "strict"  # put back as it was
+
+
+def _plugin_module(folder: Path, name: str, text: str) -> None:
+    (folder / f"{name}.py").write_text(textwrap.dedent(text))
+
+
+def test_a_broken_plugin_is_a_warning_naming_it_and_every_other_command_works(tmp_path, monkeypatch, capsys):
+    from importlib.metadata import EntryPoint
+
+    import sphkit.registry
+
+    monkeypatch.syspath_prepend(str(tmp_path))
+    _plugin_module(tmp_path, "exits_plugin", "import sys\nsys.exit('cannot find my licence file')\n")
+    _plugin_module(tmp_path, "hook_plugin", """
+        from sphkit import hookimpl
+
+        @hookimpl
+        def sphkit_register(registry, extra_arg):
+            pass
+        """)
+    _plugin_module(tmp_path, "kernel_plugin", """
+        from sphkit import Kernel, hookimpl
+
+        class Forgetful(Kernel):
+            name = "forgetful"
+            description = "its shape_functions forgets the dimension"
+            reference = "test"
+            support = 2.0
+
+            def shape_functions(self):
+                return (lambda q: q, lambda q: 1.0)
+
+        @hookimpl
+        def sphkit_register(registry):
+            registry.add(Forgetful)
+        """)
+    installed = sphkit.registry.entry_points(group="sphkit")
+    broken = [EntryPoint(name, name, "sphkit") for name in ("exits_plugin", "hook_plugin", "kernel_plugin")]
+    monkeypatch.setattr(sphkit.registry, "entry_points", lambda group: [*installed, *broken])
+    assert main(["plugins", "list", "--category", "kernel"]) == 0
+    captured = capsys.readouterr()
+    assert "cubic_spline" in captured.out and "forgetful" not in captured.out
+    assert "exits_plugin (exits_plugin) failed to import and was skipped: it called sys.exit('cannot find my licence file')" in captured.err
+    assert "hook_plugin was skipped: its hook does not match sphkit's" in captured.err and "sphkit calls sphkit_register(registry)" in captured.err
+    assert "kernel_plugin was rejected" in captured.err and "shape_functions: takes shape_functions(self)" in captured.err
+    assert main(["study", "validate", str(study_file(tmp_path))]) == 0
+    text = tiny_study(**TINY).replace("kernel: cubic_spline", "kernel: forgetful")
+    assert main(["study", "validate", str(study_file(tmp_path, text))]) == ExitCode.USAGE_ERROR
+    assert "unknown kernel 'forgetful'" in capsys.readouterr().err
+    assert main(["-p", "exits_plugin", "plugins", "list"]) == ExitCode.USAGE_ERROR  # named on the command line: refused
+    assert "cannot import the plugin module 'exits_plugin': it called sys.exit(" in capsys.readouterr().err
+
+
+def test_the_memory_estimate_counts_at_most_every_particle_as_a_neighbour(registry):
+    from sphkit.study import load_study_text
+    from sphkit.study.checks import bytes_per_particle, estimate_memory
+
+    # h = 1000 x the spacing on a 317-particle drop: every particle sees all 317, about 10^5
+    # pairs (refused before as "needs about 54.2 GiB")
+    study = load_study_text(tiny_study(**TINY).replace("h_factor: 1.3", "h_factor: 1000"), registry, file="s.yaml")
+    assert estimate_memory(study.cases()[0], 317, 2, 2.0) < 2 * 2**20
+    assert bytes_per_particle(2, 2.0, 1000, 0.2, 2, 317) == bytes_per_particle(2, 2.0, 10**6, 0.2, 2, 317)

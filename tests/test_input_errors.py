@@ -208,10 +208,15 @@ def test_a_full_disk_names_the_file_and_leaves_no_status(tmp_path, registry, mon
     assert code == ExitCode.CASES_FAILED
     import json
 
-    status = json.loads((tmp_path / "out" / "standard" / "status.json").read_text())
-    assert status["status"] == "failed" and "No space left on device" in status["reason"]
-    assert "snapshots/particles_0000.vtu" in status["reason"]
-    assert "No space left on device" in capsys.readouterr().err
+    # a full disk is the machine's fault, not the case's: the study stops at once, naming the
+    # file, and the case is not recorded as failed (the next plain run runs it)
+    err = capsys.readouterr().err
+    assert "the study stopped: cannot write" in err and "snapshots/particles_0000.vtu" in err
+    assert "No space left on device" in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "standard" / "status.json").exists()
+    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", real)
+    assert main(["study", "run", str(path), "-o", str(tmp_path / "out"), "--workers", "1", "--no-report", "--only", "standard"]) == 0
+    assert json.loads((tmp_path / "out" / "standard" / "status.json").read_text())["status"] == "completed"
 
     # when even the status cannot be written, the study stops on the fault (exit 1), naming the path,
     # with nothing that counts as done; once there is room again, the next run completes it
@@ -371,25 +376,59 @@ def mutated_study(draw):
     return kind, text
 
 
-def test_mutated_study_files_end_in_a_sphkit_error_that_says_where(registry, capsys):
+def _sweep_size(text: str) -> tuple[int, int]:
+    """``(combinations, values)`` of the sweep of a study's text as written (``(1, 0)``
+    without one): what its validation may resolve, one document per combination and one
+    per value (to tell which keys change which variant)."""
+    try:
+        raw = parse_yaml(text).data
+    except Exception:  # noqa: BLE001 - a text that does not parse has no sweep
+        return 1, 0
+    sweep = raw.get("sweep") if isinstance(raw, dict) else None
+    if not isinstance(sweep, dict):
+        return 1, 0
+    tables = [t for t in (sweep.get("product"), sweep.get("zip")) if isinstance(t, dict)]
+    lists = [v for t in tables for v in t.values() if isinstance(v, list)]
+    product = sweep.get("product") if isinstance(sweep.get("product"), dict) else {}
+    zipped = sweep.get("zip") if isinstance(sweep.get("zip"), dict) else {}
+    combos = math.prod(len(v) for v in product.values() if isinstance(v, list))
+    combos *= max((len(v) for v in zipped.values() if isinstance(v, list)), default=1)
+    return max(combos, 1), sum(len(v) for v in lists)
+
+
+def test_mutated_study_files_end_in_a_sphkit_error_that_says_where(registry, capsys, monkeypatch):
     """Every mutation (keys, values, YAML text, and the classes of issue 15: size, shape,
     output paths, intervals) is refused with a problem placed at a line, or accepted,
-    within seconds; an accepted one is bounded (its output root stays inside the working
-    directory, its time series and step count are finite and capped)."""
-    import time
-
+    with bounded work: at most one document resolved per sweep combination and per sweep
+    value (and the base), so no mutation costs more than its cases (the YAML reader bounds
+    the bytes and nodes; the case count is bounded by ``max_cases``). An accepted one is
+    bounded too (its output root stays inside the working directory, its time series and
+    step count are finite and capped). No wall clock: timings belong to the benchmarks."""
+    import sphkit.study.load
+    import sphkit.study.sweep
+    import sphkit.study.variants
+    from sphkit.study.checks import max_cases
     from sphkit.study.model import MAX_CHECKPOINTS, MAX_SERIES_ROWS
 
     tried: Counter[str] = Counter()
     outcomes: Counter[str] = Counter()
-    slowest = [0.0]
+    resolved = [0]
+    real = sphkit.study.variants.resolve_document
+
+    def counted(*args, **kwargs):
+        resolved[0] += 1
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sphkit.study.load, "resolve_document", counted)
+    monkeypatch.setattr(sphkit.study.sweep, "resolve_document", counted)
+    most = [0]
 
     @settings(max_examples=int(os.environ.get("SPHKIT_MUTATIONS", "500")), deadline=None, suppress_health_check=list(HealthCheck), database=None)
     @given(mutated_study())
     def check(mutation):
         kind, text = mutation
         tried[kind] += 1
-        start = time.perf_counter()
+        resolved[0] = 0
         try:
             study = load_study_text(text, registry, file="mutated.yaml")
         except ConfigError as exc:
@@ -406,6 +445,7 @@ def test_mutated_study_files_end_in_a_sphkit_error_that_says_where(registry, cap
             outcomes["valid"] += 1
             out = study.outputs.dir
             assert not os.path.isabs(out) and ".." not in out.split("/") and not out.startswith("~")
+            assert len(study.cases()) <= max_cases()[0]
             for case in study.cases():
                 run = case.run
                 assert run.t_end / run.series_interval <= MAX_SERIES_ROWS
@@ -413,15 +453,16 @@ def test_mutated_study_files_end_in_a_sphkit_error_that_says_where(registry, cap
                 if case.scheme.timestep.mode == "fixed":
                     assert run.t_end / case.scheme.timestep.dt <= run.max_steps
         finally:
-            slowest[0] = max(slowest[0], time.perf_counter() - start)
-            assert time.perf_counter() - start < 20, f"{kind} took {time.perf_counter() - start:.1f} s"
+            combos, values = _sweep_size(text)
+            most[0] = max(most[0], resolved[0])
+            assert resolved[0] <= 1 + combos + values, f"{kind}: {resolved[0]} documents resolved for {combos} combination(s)"
 
     check()
     total = sum(tried.values())
     with capsys.disabled():
         print(
             f"\nmutated study inputs tried: {total} {dict(tried)}; outcomes {dict(outcomes)}; "
-            f"slowest {slowest[0]:.2f} s"
+            f"at most {most[0]} documents resolved for one"
         )
     assert total >= 100 and outcomes["ConfigError"] > total // 2
     assert all(tried[k] for k in ("size", "shape", "paths", "intervals"))

@@ -149,8 +149,15 @@ def test_a_changed_configuration_reruns_only_its_cases(tmp_path, capsys):
     text = study.read_text().replace("viscosity: {name: newtonian, mu: 1.0e-3}", "viscosity: {name: newtonian, mu: 2.0e-3}")
     study.write_text(text)
     capsys.readouterr()
-    _run(study, out)
-    assert "2 complete (skipped), 2 to run" in capsys.readouterr().out
+    # not silently: refused, naming the cases and what changed, the results kept
+    assert main(["study", "run", str(study), "-o", str(out), "--workers", "1", "--no-report"]) == ExitCode.USAGE_ERROR
+    err = capsys.readouterr().err
+    assert "2 case(s) in" in err and "were run with another configuration" in err and "--replace" in err
+    assert "corrected-cfl0.2-0900eec9: scheme.viscosity.mu 0.001 -> 0.002" in err
+    assert statuses(out) == first
+    _run(study, out, "--replace")
+    printed = capsys.readouterr().out
+    assert "2 complete (skipped), 2 to run" in printed and "its results are replaced (another configuration: scheme.viscosity.mu" in printed
     second = statuses(out)
     changed = {k for k in second if second[k]["config_sha256"] != first[k]["config_sha256"]}
     assert changed == {k for k in second if k.startswith("corrected")}

@@ -7,7 +7,6 @@ import platform
 import sys
 import time
 import traceback
-import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ import numpy as np
 from sphkit.assembly import SchemeParts
 from sphkit.components import Metric
 from sphkit.errors import SphkitError
-from sphkit.output import OutputError, atomic_write_text, write_csv, write_json, write_pvd, write_vtu
+from sphkit.output import MACHINE_FAULTS, OutputError, atomic_write_text, write_csv, write_json, write_pvd, write_vtu
 from sphkit.registry import Registry
 from sphkit.run.casedir import (
     CHECKPOINT_FILE,
@@ -25,12 +24,13 @@ from sphkit.run.casedir import (
     STATUS_FILE,
     CaseResult,
     prepare_case_directory,
+    resume_point,
     write_status,
 )
 from sphkit.run.provenance import config_hash, provenance
 from sphkit.scene import StateView
 from sphkit.simulation import Checkpointing, RunOutcome, Simulation, Watchdog
-from sphkit.study import Case, dump_yaml, instantiate, read_yaml
+from sphkit.study import Case, dump_yaml, instantiate
 from sphkit.timestep import TimestepControl
 
 __all__ = ["build_simulation", "record_failure", "run_case"]
@@ -86,23 +86,25 @@ def run_case(
     With ``run.checkpoint_interval`` the case writes ``checkpoint.npz`` as it goes
     (removed once it completes); with ``resume``, an interrupted case whose
     directory holds a readable checkpoint of the same configuration continues
-    from it, taking the very steps an uninterrupted run takes (an unreadable one,
-    e.g. truncated by a full disk, is noted in the log and the case starts afresh).
+    from it, taking the very steps an uninterrupted run takes (one that cannot serve,
+    written for another configuration or truncated by a full disk, is noted in the log
+    and the case starts afresh: :func:`~sphkit.run.casedir.resume_point`).
 
     A numerical failure, an invalid combination found at assembly or a crash of
     a component is recorded in the case's status and returned, never raised.
-    Raises :class:`~sphkit.output.OutputError` (naming the path) only when the
-    results cannot be written; :class:`KeyboardInterrupt` passes through, leaving
-    no status file.
+    Raises :class:`~sphkit.output.OutputError` (naming the path) when the machine
+    refuses to write (a full disk, a read-only file system: every case after this
+    one would fail the same way, so the study stops) or the status itself cannot be
+    written, leaving no status file: the next run runs the case again.
+    :class:`KeyboardInterrupt` passes through, leaving no status file either.
     """
     directory = Path(directory)
     config = case.to_dict()
     log: list[str] = [f"case {case.id} (variant {case.variant})", f"python {sys.version.split()[0]} on {platform.platform()}"]
     checkpoint_file = directory / CHECKPOINT_FILE
-    resumable = resume and checkpoint_file.exists() and _same_config(directory / "config.yaml", config)
-    if resumable and not _readable_checkpoint(checkpoint_file):
-        log.append(f"{CHECKPOINT_FILE} cannot be read (truncated or damaged); the case starts afresh")
-        resumable = False
+    resumable, why = resume_point(directory, config) if resume else (False, "")
+    if why:
+        log.append(f"--resume ignores its checkpoint: {why}; the case starts afresh")
     if resumable:
         (directory / STATUS_FILE).unlink(missing_ok=True)
     else:
@@ -131,12 +133,26 @@ def run_case(
             outcome = sim.run(
                 run.t_end, run.output_times, run.series_interval, run.max_steps, run.max_wall_time, progress, plan
             )
+    except OutputError as exc:
+        if exc.machine_fault:
+            raise  # a full disk (a checkpoint): the study stops, the case is left to run again
+        result.reason = str(exc)
+        log.append(f"failed: {exc}")
+        _finish(result, log, case, registry, started, executor)
+        return result
     except SphkitError as exc:
         result.reason = str(exc)
         log.append(f"failed: {exc}")
         _finish(result, log, case, registry, started, executor)
         return result
-    except Exception as exc:  # noqa: BLE001 - a crash of one case must not stop the study
+    except OSError as exc:
+        if exc.errno in MACHINE_FAULTS:  # written by a component, not through sphkit.output
+            raise OutputError(f"case {case.id}: {exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else ""), exc.errno) from None
+        result.reason = f"internal error: {type(exc).__name__}: {exc}"
+        log.append(traceback.format_exc())
+        _finish(result, log, case, registry, started, executor)
+        return result
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - a crash of one case (a plugin's exit) must not stop the study
         result.reason = f"internal error: {type(exc).__name__}: {exc}"
         log.append(traceback.format_exc())
         _finish(result, log, case, registry, started, executor)
@@ -145,8 +161,9 @@ def run_case(
     try:
         _write_results(result, outcome, sim, directory, snapshots)
     except OutputError as exc:
-        # recorded if the status can still be written; else the error stops the study
-        result.status = "failed"
+        if exc.machine_fault:
+            raise  # a full disk: the study stops at once; the case has no status, so the next run runs it
+        result.status = "failed"  # a result this case cannot write (the machine could): recorded
         result.reason = str(exc)
         log.append(f"failed: {exc}")
     _finish(result, log, case, registry, started, executor)
@@ -186,22 +203,6 @@ def _write_results(result: CaseResult, outcome: RunOutcome, sim: Simulation, dir
     if snapshots == "vtu":
         last_good = outcome.last_good if outcome.status != "completed" else None
         _write_snapshots(directory / "snapshots", outcome.snapshots, last_good)
-
-
-def _same_config(path: Path, config: dict[str, Any]) -> bool:
-    try:
-        return config_hash(read_yaml(path)) == config_hash(config)
-    except SphkitError:  # an unreadable old config is simply not the same
-        return False
-
-
-def _readable_checkpoint(path: Path) -> bool:
-    """Whether ``path`` is a whole ``.npz`` file (every member present, every checksum right)."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            return archive.testzip() is None
-    except (OSError, zipfile.BadZipFile, EOFError, ValueError):
-        return False
 
 
 def _write_snapshots(folder: Path, snaps: list[tuple[float, StateView]], last_good: StateView | None) -> None:

@@ -24,15 +24,17 @@ from __future__ import annotations
 import re
 import shutil
 import warnings
+import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sphkit.errors import SphkitError
+from sphkit.errors import SphkitError, printable
 from sphkit.output import OutputError, atomic_write_bytes, read_json, write_csv, write_json
-from sphkit.run.provenance import config_hash
-from sphkit.study import Case
+from sphkit.run.provenance import config_changes, config_hash
+from sphkit.study import Case, read_yaml
+from sphkit.study.diagnostics import show
 
 __all__ = [
     "CHECKPOINT_FILE",
@@ -45,6 +47,9 @@ __all__ = [
     "collect_results",
     "pack_case_files",
     "prepare_case_directory",
+    "readable_checkpoint",
+    "resume_point",
+    "stored_changes",
     "unpack_case_files",
     "write_status",
     "write_summary",
@@ -116,16 +121,25 @@ class CaseResult:
 
 # -- the directory ---------------------------------------------------------------------------
 
-_SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+_SAFE_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
+#: The longest case id: a directory name (255 bytes on the usual file systems), with room to spare.
+MAX_ID_LENGTH = 200
 
 
 def case_directory(root: Path, case_id: str) -> Path:
     """``root/case_id``, refused if it would not be a directory directly inside ``root``
-    (a case id with a separator or ``..``, or a symbolic link pointing elsewhere)."""
-    if not _SAFE_ID.match(case_id) or case_id in (".", ".."):
-        raise SphkitError(f"the case id {case_id!r} cannot name a directory inside {root}")
+    (a case id with a separator or ``..``, too long for a file name, or a symbolic link
+    pointing elsewhere)."""
+    if not _SAFE_ID.fullmatch(case_id) or case_id in (".", "..") or len(case_id) > MAX_ID_LENGTH:
+        raise SphkitError(f"the case id {printable(repr(case_id))} cannot name a directory inside {root}")
     directory = Path(root) / case_id
-    if directory.is_symlink() or directory.resolve().parent != Path(root).resolve():
+    try:
+        outside = directory.is_symlink() or directory.resolve().parent != Path(root).resolve()
+    except OSError as exc:
+        raise OutputError(f"cannot look at the case directory {directory}: {exc.strerror or exc}", exc.errno) from None
+    if outside:
         raise SphkitError(f"the case directory {directory} leads outside the output root {root} (a symbolic link?)")
     return directory
 
@@ -143,7 +157,7 @@ def prepare_case_directory(directory: Path) -> None:
             else:
                 child.unlink()
     except OSError as exc:
-        raise OutputError(f"cannot prepare the case directory {directory}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot prepare the case directory {directory}: {exc.strerror or exc}", exc.errno) from None
 
 
 def result_files(directory: Path) -> dict[str, int]:
@@ -183,7 +197,7 @@ def write_status(result: CaseResult) -> None:
     try:
         files = result_files(result.directory)
     except OSError as exc:
-        raise OutputError(f"cannot list the results in {result.directory}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot list the results in {result.directory}: {exc.strerror or exc}", exc.errno) from None
     write_json(result.directory / STATUS_FILE, _status_record(result, files))
 
 
@@ -239,8 +253,9 @@ def case_state(case: Case, directory: Path) -> tuple[str, CaseResult | None, str
 
     ``state`` is ``new`` (never run), ``incomplete`` (no usable status: a run was
     killed, or a result file is missing, truncated or unreadable; ``why`` says
-    which), ``changed`` (recorded for another configuration), ``complete`` or
-    ``failed`` (recorded for this configuration, with ``result``).
+    which), ``changed`` (recorded for another configuration; ``why`` names the keys
+    that differ, see :func:`stored_changes`), ``complete`` or ``failed`` (recorded
+    for this configuration, with ``result``).
     """
     directory = Path(directory)
     status_file = directory / STATUS_FILE
@@ -251,8 +266,14 @@ def case_state(case: Case, directory: Path) -> tuple[str, CaseResult | None, str
         stored = status.get("config_sha256")
     except (OSError, ValueError, AttributeError) as exc:
         return "incomplete", None, f"its status.json cannot be read ({_short(exc)})"
-    if stored != config_hash(case.to_dict()) or status.get("case") != case.id:
-        return "changed", None, ""
+    config = case.to_dict()
+    if status.get("case") != case.id:
+        return "changed", None, f"it holds the results of the case {printable(repr(status.get('case')))}"
+    if stored != config_hash(config):
+        changes = stored_changes(directory, config)
+        if changes == "":  # the same configuration, recorded without (or with another form of) its hash
+            return "incomplete", None, "its status.json records no hash of this configuration"
+        return "changed", None, changes or "its configuration cannot be read back (config.yaml)"
     missing = missing_files(status, directory)
     if missing:
         return "incomplete", None, f"result file(s) missing or changed: {', '.join(missing)}"
@@ -261,6 +282,47 @@ def case_state(case: Case, directory: Path) -> tuple[str, CaseResult | None, str
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         return "incomplete", None, f"its results cannot be read ({_short(exc)})"
     return ("complete" if res.status == "completed" else "failed"), res, ""
+
+
+def stored_changes(directory: Path, config: Mapping[str, Any], limit: int = 4) -> str | None:
+    """How the configuration stored in ``directory/config.yaml`` differs from ``config``, in
+    words (``scheme.viscosity.alpha 0.01 -> 0.05``, at most ``limit`` keys); ``""`` when
+    they are the same, ``None`` when the stored one cannot be read."""
+    try:
+        stored = read_yaml(Path(directory) / "config.yaml")
+    except (SphkitError, OSError):
+        return None
+    changes = config_changes(stored, dict(config))
+    words = [f"{path} {show(old, 30)} -> {show(new, 30)}" for path, old, new in changes[:limit]]
+    if len(changes) > limit:
+        words.append(f"and {len(changes) - limit} more")
+    return ", ".join(words)
+
+
+def resume_point(directory: Path, config: Mapping[str, Any]) -> tuple[bool, str]:
+    """Whether an interrupted case in ``directory`` can continue from its checkpoint with
+    ``config``, and if it cannot, why (``""``: it has no checkpoint). One answer for the
+    scheduler, which says it, and for :func:`~sphkit.run.case.run_case`, which acts on it."""
+    checkpoint = Path(directory) / CHECKPOINT_FILE
+    if not checkpoint.is_file():
+        return False, ""
+    changes = stored_changes(directory, config)
+    if changes is None:
+        return False, f"{CHECKPOINT_FILE} belongs to a configuration that cannot be read back (config.yaml)"
+    if changes:
+        return False, f"{CHECKPOINT_FILE} was written for another configuration ({changes})"
+    if not readable_checkpoint(checkpoint):
+        return False, f"{CHECKPOINT_FILE} cannot be read (truncated or damaged)"
+    return True, ""
+
+
+def readable_checkpoint(path: Path) -> bool:
+    """Whether ``path`` is a whole ``.npz`` file (every member present, every checksum right)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return archive.testzip() is None
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError):
+        return False
 
 
 def _short(exc: BaseException) -> str:

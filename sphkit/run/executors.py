@@ -28,6 +28,7 @@ never forked).
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import multiprocessing
 import os
 import queue as _queue
@@ -60,7 +61,9 @@ __all__ = [
     "ExecutorLost",
     "ExecutorSession",
     "InProcessSession",
+    "InheritedFd",
     "ProcessPoolSession",
+    "die_with_parent",
     "execute",
     "pack_case_files",
     "refuse_while_bootstrapping",
@@ -73,6 +76,8 @@ __all__ = [
 
 #: Seconds between two progress reports of one case.
 PROGRESS_INTERVAL = 0.25
+#: Seconds an abort waits for the killed worker processes to be gone.
+ABORT_WAIT = 10.0
 #: Set for the worker processes of a pool: the file where a worker that finds itself
 #: re-running the user's script (one without a ``__main__`` guard) leaves its message.
 BOOT_REPORT_ENV = "SPHKIT_BOOT_REPORT"
@@ -185,6 +190,12 @@ class ExecutorSession(ABC):
 
     def close(self) -> None:
         """Release the workers (after the last case, or after :meth:`abort`)."""
+
+    def hold_root_lock(self, fd: int) -> None:
+        """Called before the first :meth:`submit` with the open lock file of the study's root
+        (:class:`~sphkit.run.root.RootLock`): a session whose workers are processes of this
+        machine lets them inherit it, so that the root stays locked until the last worker is
+        gone. Other sessions ignore it."""
 
     def relay(self, events: Any, running: Any) -> None:
         """Emit every ``(kind, case_id, t, steps)`` waiting in the queue ``events``
@@ -316,14 +327,62 @@ class InProcessSession(ExecutorSession):
 # -- a pool of local processes --------------------------------------------------------------------
 
 _WORKER_STATE: dict[str, Any] = {}
+#: Signals a worker ignores: sent to the whole process group (Ctrl-C, ``timeout``, a CI
+#: runner, a closed terminal), they are the main process's to act on; it kills the workers.
+_PARENTS_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: Seconds between two looks of a worker at whether its parent is still there.
+PARENT_CHECK_INTERVAL = 1.0
 
 
-def _init_pool_worker(events: Any, threads: int, plugins: tuple[str, ...]) -> None:
-    # Ctrl-C reaches the whole process group: the main process decides what it means
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+class InheritedFd:
+    """A file descriptor handed to a worker process as it is spawned (pickled only then:
+    :func:`multiprocessing.reduction.DupFd` passes the descriptor itself to the child)."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        from multiprocessing import reduction
+
+        return (_adopt_fd, (reduction.DupFd(self.fd),))
+
+
+def _adopt_fd(duplicate: Any) -> int:
+    return int(duplicate.detach())
+
+
+def die_with_parent(parent: int) -> None:
+    """End this process the moment the process ``parent`` ends: on Linux the kernel kills
+    it (``PR_SET_PDEATHSIG``); everywhere a thread looks every
+    :data:`PARENT_CHECK_INTERVAL` seconds whether it has been handed to another parent."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: the thread below does it
+    if os.getppid() != parent:  # the parent died before this process could ask
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_CHECK_INTERVAL)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="sphkit-parent-watch", daemon=True).start()
+
+
+def _init_pool_worker(
+    events: Any, threads: int, plugins: tuple[str, ...], parent: int = 0, lock: int | None = None
+) -> None:
+    for signum in _PARENTS_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+    if parent:
+        die_with_parent(parent)
     _WORKER_STATE["events"] = events
     _WORKER_STATE["threads"] = threads
     _WORKER_STATE["plugins"] = plugins
+    _WORKER_STATE["lock"] = lock  # kept open for the life of the worker: it holds the root's lock
 
 
 def use_threads(threads: int) -> None:
@@ -370,6 +429,10 @@ class ProcessPoolSession(ExecutorSession):
     A worker that dies (killed, out of memory, a crash in compiled code) breaks
     the pool: every case it was running is reported ``lost`` and the pool is
     started afresh for the next submission.
+
+    The workers leave the signals of the process group (Ctrl-C, SIGTERM, SIGHUP) to
+    this process, die with it (:func:`die_with_parent`: killed, it leaves no worker
+    running) and hold the lock of the study's root with it (:meth:`hold_root_lock`).
     """
 
     def __init__(self, emit: Emit, workers: int, plugins: Sequence[str] = (), threads: int | None = None) -> None:
@@ -382,6 +445,7 @@ class ProcessPoolSession(ExecutorSession):
         self._events = self._context.Queue()
         self._pool: cf.ProcessPoolExecutor | None = None
         self._futures: dict[cf.Future[Any], CaseTask] = {}
+        self._lock: InheritedFd | None = None
         fd, self._boot_report = tempfile.mkstemp(prefix="sphkit-boot-", suffix=".txt")
         os.close(fd)
         self._env_before = os.environ.get(BOOT_REPORT_ENV)
@@ -396,13 +460,16 @@ class ProcessPoolSession(ExecutorSession):
         if message:
             raise SphkitError(message)
 
+    def hold_root_lock(self, fd: int) -> None:
+        self._lock = InheritedFd(fd)
+
     def _ensure_pool(self) -> cf.ProcessPoolExecutor:
         if self._pool is None:
             self._pool = cf.ProcessPoolExecutor(
                 max_workers=self.slots,
                 mp_context=self._context,
                 initializer=_init_pool_worker,
-                initargs=(self._events, self.threads, self.plugins),
+                initargs=(self._events, self.threads, self.plugins, os.getpid(), self._lock),
             )
         return self._pool
 
@@ -444,12 +511,21 @@ class ProcessPoolSession(ExecutorSession):
             self._pool = None
 
     def abort(self) -> list[str]:
+        """Kill the workers and wait (up to :data:`ABORT_WAIT` seconds) until they are gone,
+        so that nothing of theirs is written after the study has stopped."""
         ids = [task.case_id for task in self._futures.values()]
         if self._pool is not None:
-            for process in list(getattr(self._pool, "_processes", {}).values()):
+            processes = list(getattr(self._pool, "_processes", {}).values())
+            for process in processes:
                 try:
                     process.kill()
                 except (OSError, AttributeError):
+                    pass
+            deadline = time.monotonic() + ABORT_WAIT
+            for process in processes:
+                try:
+                    process.join(max(0.0, deadline - time.monotonic()))
+                except (OSError, AttributeError, AssertionError):
                     pass
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None

@@ -35,13 +35,45 @@ from sphkit import __version__
 from sphkit.registry import Registry
 from sphkit.study.model import SchemeConfig, component_slots
 
-__all__ = ["component_providers", "config_hash", "find_seeds", "machine", "plugin_versions", "provenance"]
+__all__ = [
+    "component_providers",
+    "config_changes",
+    "config_hash",
+    "find_seeds",
+    "machine",
+    "plugin_versions",
+    "provenance",
+]
 
 
 def config_hash(config: Mapping[str, Any]) -> str:
     """SHA-256 of a resolved configuration (``Case.to_dict()``), independent of key order."""
     text = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def config_changes(old: Any, new: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
+    """Where two resolved configurations differ: ``(dotted key path, old value, new value)``
+    for every leaf that changed, appeared (old ``MISSING``) or went away (new ``MISSING``)."""
+    if isinstance(old, Mapping) and isinstance(new, Mapping):
+        out = []
+        for key in [*old, *(k for k in new if k not in old)]:
+            path = f"{prefix}.{key}" if prefix else str(key)
+            out += config_changes(old.get(key, MISSING), new.get(key, MISSING), path)
+        return out
+    if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
+        return [change for index, (a, b) in enumerate(zip(old, new)) for change in config_changes(a, b, f"{prefix}[{index}]")]
+    same = json.dumps(old, sort_keys=True, default=str) == json.dumps(new, sort_keys=True, default=str)
+    return [] if same else [(prefix or "<root>", old, new)]
+
+
+class _Missing:
+    def __repr__(self) -> str:
+        return "(absent)"
+
+
+#: A key one of two configurations does not have (see :func:`config_changes`).
+MISSING: Any = _Missing()
 
 
 def find_seeds(config: Any, prefix: str = "") -> dict[str, Any]:

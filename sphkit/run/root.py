@@ -10,9 +10,10 @@
   overwritten. A directory that holds only sphkit's files (written before the
   marker existed) is adopted.
 * **Who.** A run holds an exclusive lock on ``.sphkit-lock`` for as long as it
-  runs; a second run on the same root is refused at once, naming the first. The
-  lock is the operating system's (``flock``), so a killed run leaves no stale
-  lock behind.
+  runs, and so do its worker processes (they inherit the lock file); a second run
+  on the same root is refused at once, naming the first, until the last of them is
+  gone. The lock is the operating system's (``flock``), so a killed run leaves no
+  stale lock behind.
 """
 
 from __future__ import annotations
@@ -24,13 +25,14 @@ import os
 import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
-from sphkit.errors import SphkitError
+from sphkit.errors import SphkitError, printable
 from sphkit.output import OutputError, atomic_write_text
 from sphkit.run.casedir import STATUS_FILE, SUMMARY_FILE
 
-__all__ = ["LOCK_FILE", "MARKER_FILE", "RootBusy", "check_study_path", "is_study_root", "study_root"]
+__all__ = ["LOCK_FILE", "MARKER_FILE", "RootBusy", "RootLock", "check_study_path", "is_study_root", "study_root"]
 
 MARKER_FILE = ".sphkit-study"
 LOCK_FILE = ".sphkit-lock"
@@ -48,7 +50,11 @@ def check_study_path(root: Path, key: str = "outputs.dir") -> None:
     current = Path()
     for part in path.parts:
         current = current / part
-        if current.is_symlink():
+        try:
+            link = current.is_symlink()
+        except OSError as exc:
+            raise OutputError(f"{key} '{root}' cannot be used: {exc.strerror or exc}", exc.errno) from None
+        if link:
             raise SphkitError(
                 f"{key} '{root}' passes through the symbolic link '{current}' -> '{os.readlink(current)}', "
                 "so the results would be written outside the working directory; name the real directory "
@@ -90,12 +96,15 @@ def _claim(root: Path, study: str) -> None:
     try:
         root.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OutputError(f"cannot create the output directory {root}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot create the output directory {root}: {exc.strerror or exc}", exc.errno) from None
     if not root.is_dir():
         raise OutputError(f"the output directory {root} is a file, not a directory")
     if (root / MARKER_FILE).is_file():
         return
-    foreign = _foreign_entries(root)
+    try:
+        foreign = _foreign_entries(root)
+    except OSError as exc:
+        raise OutputError(f"cannot read the output directory {root}: {exc.strerror or exc}", exc.errno) from None
     if foreign:
         shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
         raise SphkitError(
@@ -106,8 +115,22 @@ def _claim(root: Path, study: str) -> None:
     atomic_write_text(root / MARKER_FILE, json.dumps({"sphkit_study": study, "created_utc": created}) + "\n")
 
 
+@dataclass(frozen=True)
+class RootLock:
+    """The lock on a study root, held while a run is inside :func:`study_root`.
+
+    ``fd`` is the open lock file: a process that inherits it (a worker of the run, see
+    :meth:`~sphkit.run.executors.ExecutorSession.hold_root_lock`) holds the lock too, so
+    the root stays locked until the last of them is gone, even if the run itself was
+    killed first.
+    """
+
+    path: Path
+    fd: int
+
+
 @contextmanager
-def study_root(root: Path, study: str) -> Iterator[Path]:
+def study_root(root: Path, study: str) -> Iterator[RootLock]:
     """Claim ``root`` for the study called ``study`` and hold its lock while inside.
 
     Raises
@@ -115,7 +138,7 @@ def study_root(root: Path, study: str) -> Iterator[Path]:
     SphkitError
         If ``root`` holds files sphkit did not write.
     RootBusy
-        If another run holds the lock.
+        If another run (or a worker left of one) holds the lock.
     OutputError
         If the directory or its marker cannot be written.
     """
@@ -125,18 +148,21 @@ def study_root(root: Path, study: str) -> Iterator[Path]:
     try:
         fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
     except OSError as exc:
-        raise OutputError(f"cannot create the lock file {lock_path}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot create the lock file {lock_path}: {exc.strerror or exc}", exc.errno) from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.pread(fd, 512, 0).decode("utf-8", "replace").strip() or "another process"
             raise RootBusy(
-                f"another sphkit run ({holder}) is using the output directory {root}; "
-                "wait for it to finish, or choose another directory with --output"
+                f"another sphkit run ({printable(holder)}) is using the output directory {root}, or worker "
+                "processes of one are still finishing; wait for it to end, or choose another directory with --output"
             ) from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode(), 0)
-        yield root
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode(), 0)
+        except OSError as exc:
+            raise OutputError(f"cannot write the lock file {lock_path}: {exc.strerror or exc}", exc.errno) from None
+        yield RootLock(root, fd)
     finally:
-        os.close(fd)  # releases the lock
+        os.close(fd)  # releases the lock, unless a worker process still holds it

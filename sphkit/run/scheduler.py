@@ -4,17 +4,22 @@ The study writes ``summary.csv`` (one row per case of the study that has a
 result, in the study's order) and, from the stored results only, its report.
 
 **Resume.** A case that is done (see :mod:`sphkit.run.casedir`) is not run
-again; a changed configuration runs its case again; a recorded failure
-(``failed``, ``unstable``, ``stopped``) is kept and reported, and run again only
-with ``rerun_failed``.
+again; a recorded failure (``failed``, ``unstable``, ``stopped``) is kept and
+reported, and run again only with ``rerun_failed``. A case recorded for another
+configuration (the study was edited) is not replaced silently: the run is refused,
+naming the cases and the keys that differ, unless ``replace``. With ``resume``, an
+interrupted case continues from its checkpoint; when its checkpoint cannot serve
+(another configuration, damaged) the run says so and the case starts afresh.
 
 **Interruption.** ``stop`` (set by the first Ctrl-C, see :func:`graceful_interrupts`)
 starts no further case and lets the running ones finish and be recorded; a
-:class:`KeyboardInterrupt` (the second Ctrl-C) aborts: the running cases are
-discarded (their directories have no status file, so a resume runs them). A
-fault of the study itself (a result that cannot be written, e.g. a full disk;
-an executor that went away) stops it the same way, recorded in
-:attr:`StudyRun.fault`. Whatever the end, the summary of what finished is written.
+:class:`KeyboardInterrupt` (the second Ctrl-C; SIGTERM and SIGHUP at once, as
+:class:`~sphkit.errors.Terminated`) aborts: the running cases are killed and
+discarded whole (their directories have no status file, so the next run runs them,
+from their last checkpoint with ``resume``). A fault of the study itself (a result
+that cannot be written, e.g. a full disk; an executor that went away) stops it the
+same way, recorded in :attr:`StudyRun.fault`. Whatever the end, the summary of what
+finished is written.
 """
 
 from __future__ import annotations
@@ -29,11 +34,19 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sphkit.errors import ConfigError, Problem
+from sphkit.errors import ConfigError, Problem, SphkitError, Terminated
 from sphkit.output import OutputError
 from sphkit.registry import Registry
 from sphkit.run.case import record_failure
-from sphkit.run.casedir import STATUS_FILE, CaseResult, case_directory, case_state, collect_results, write_summary
+from sphkit.run.casedir import (
+    STATUS_FILE,
+    CaseResult,
+    case_directory,
+    case_state,
+    collect_results,
+    resume_point,
+    write_summary,
+)
 from sphkit.run.executors import (
     CaseEvent,
     CaseTask,
@@ -43,15 +56,31 @@ from sphkit.run.executors import (
     refuse_while_bootstrapping,
 )
 from sphkit.run.progress import StudyProgress
-from sphkit.run.root import check_study_path, study_root
+from sphkit.run.root import RootLock, check_study_path, study_root
 from sphkit.study import Case, Study
 from sphkit.study.checks import check_concurrent_memory
 from sphkit.study.diagnostics import did_you_mean
 
-__all__ = ["CasePlan", "Interrupts", "StudyRun", "graceful_interrupts", "plan_study", "run_study", "select_cases"]
+__all__ = [
+    "CasePlan",
+    "ChangedResults",
+    "Interrupts",
+    "StudyRun",
+    "graceful_interrupts",
+    "plan_study",
+    "run_study",
+    "select_cases",
+]
 
 #: Seconds the scheduler waits for events before it looks again (and the progress ticks).
 POLL_INTERVAL = 0.1
+#: At most this many changed cases are named when a run is refused for them.
+CHANGED_SHOWN = 10
+
+
+class ChangedResults(SphkitError):
+    """The output root holds results of cases whose configuration has changed since; a run
+    would replace them (refused unless ``replace``)."""
 
 
 @dataclass
@@ -60,9 +89,9 @@ class CasePlan:
 
     ``state`` is ``new`` (never run), ``incomplete`` (a run was killed or
     interrupted, or a result file is missing or unreadable: ``why`` says which),
-    ``changed`` (recorded for another configuration), ``complete`` or ``failed``
-    (recorded for this configuration), or ``rerun`` (failed, and run again
-    because of ``rerun_failed``).
+    ``changed`` (recorded for another configuration: ``why`` names the keys that
+    differ), ``complete`` or ``failed`` (recorded for this configuration), or
+    ``rerun`` (failed, and run again because of ``rerun_failed``).
     """
 
     case: Case
@@ -107,6 +136,8 @@ class StudyRun:
     not_started: list[str] = field(default_factory=list)
     discarded: list[str] = field(default_factory=list)
     interrupted: bool = False
+    #: The signal that stopped the run (``SIGINT``, ``SIGTERM``, ``SIGHUP``), when one did.
+    stopped_by: str = ""
     fault: str = ""
     executor: str = ""
     wall_time: float = 0.0
@@ -161,6 +192,7 @@ def run_study(
     stop: threading.Event | None = None,
     progress: StudyProgress | None = None,
     resume: bool = False,
+    replace: bool = False,
 ) -> StudyRun:
     """Run the cases of ``study`` that are not done yet, and write the summary.
 
@@ -190,14 +222,17 @@ def run_study(
     resume
         Continue interrupted cases from their last checkpoint (``run.checkpoint_interval``)
         instead of starting them afresh.
+    replace
+        Run again the cases recorded for another configuration, replacing their results.
 
     Raises
     ------
     SphkitError
         When the study cannot run: called while a worker process imports the
         main script, a root that holds someone else's files or is in use by
-        another run (:class:`~sphkit.run.root.RootBusy`), too many cases at once
-        for the memory.
+        another run (:class:`~sphkit.run.root.RootBusy`), results of another
+        configuration without ``replace`` (:class:`ChangedResults`), too many
+        cases at once for the memory.
     """
     refuse_while_bootstrapping()
     t_start = time.perf_counter()
@@ -205,8 +240,11 @@ def run_study(
         check_study_path(Path(study.outputs.dir))
     root = Path(root if root is not None else study.outputs.dir)
     cases = select_cases(study, only)
-    with study_root(root, study.name):
+    with study_root(root, study.name) as lock:
         plans = plan_study(cases, root, rerun_failed)
+        changed = [p for p in plans if p.state == "changed"]
+        if changed and not replace:
+            raise ChangedResults(_changed_text(changed, root))
         to_run = [p for p in plans if p.runs]
         outcome = StudyRun(results=[])
         outcome.skipped = [p.case.id for p in plans if p.state == "complete"]
@@ -216,13 +254,19 @@ def run_study(
         progress.total = len(to_run)
         progress.message(_plan_line(plans, outcome, len(to_run)))
         for plan in plans:
-            if plan.why:
+            if plan.state == "changed":
+                progress.message(f"{plan.case.id}: its results are replaced (another configuration: {plan.why})")
+            elif plan.why:
                 progress.message(f"{plan.case.id}: runs again, {plan.why}")
+            if plan.runs:
+                note = _checkpoint_note(plan, resume)
+                if note:
+                    progress.message(f"{plan.case.id}: {note}")
         if to_run:
             if executor is None:
                 executor = registry.create("executor", "local")
             scheduler = _Scheduler(study, registry, to_run, executor, plugins, progress, stop or threading.Event(), resume)
-            scheduler.run(outcome, results, root)
+            scheduler.run(outcome, results, root, lock)
         progress.close()
         outcome.results = [results[p.case.id] for p in plans if p.case.id in results]
         try:
@@ -236,6 +280,34 @@ def run_study(
     return outcome
 
 
+def _changed_text(changed: list[CasePlan], root: Path) -> str:
+    lines = [
+        f"{len(changed)} case(s) in {root} were run with another configuration, and running the study now "
+        "would replace their results:"
+    ]
+    for plan in changed[:CHANGED_SHOWN]:
+        lines.append(f"  {plan.case.id}: {plan.why}")
+    if len(changed) > CHANGED_SHOWN:
+        lines.append(f"  ... and {len(changed) - CHANGED_SHOWN} more")
+    lines.append(
+        "Run it with --replace to replace them, or give it another output directory (--output, or outputs.dir) "
+        "to keep both"
+    )
+    return "\n".join(lines)
+
+
+def _checkpoint_note(plan: CasePlan, resume: bool) -> str:
+    """What becomes of the checkpoint of a case about to run, when it has one."""
+    if plan.state not in ("incomplete", "changed", "rerun"):
+        return ""
+    usable, why = resume_point(plan.directory, plan.case.to_dict())
+    if resume and why:
+        return f"--resume ignores its checkpoint: {why}; the case starts afresh"
+    if usable and not resume:
+        return "starts afresh, and its checkpoint is discarded (--resume would continue from it)"
+    return ""
+
+
 def _plan_line(plans: list[CasePlan], outcome: StudyRun, n_to_run: int) -> str:
     parts = [f"{len(plans)} case(s)"]
     if outcome.skipped:
@@ -247,7 +319,12 @@ def _plan_line(plans: list[CasePlan], outcome: StudyRun, n_to_run: int) -> str:
 
 
 def _stopped_line(outcome: StudyRun) -> str:
-    head = f"stopped: {outcome.fault}" if outcome.fault else "interrupted"
+    if outcome.fault:
+        head = f"stopped: {outcome.fault}"
+    elif outcome.stopped_by and outcome.stopped_by != "SIGINT":
+        head = f"stopped by {outcome.stopped_by}"
+    else:
+        head = "interrupted"
     return (
         f"{head}: {len(outcome.ran)} case(s) finished and recorded"
         + (f", {len(outcome.discarded)} discarded while running ({', '.join(outcome.discarded)})" if outcome.discarded else "")
@@ -297,8 +374,10 @@ class _Scheduler:
         else:
             self.finished.append(event)
 
-    def run(self, outcome: StudyRun, results: dict[str, CaseResult], root: Path) -> None:
+    def run(self, outcome: StudyRun, results: dict[str, CaseResult], root: Path, lock: RootLock | None = None) -> None:
         session = self.executor.open(self.emit, self.plugins, len(self.plans))
+        if lock is not None:
+            session.hold_root_lock(lock.fd)
         outcome.executor = session.label
         self.progress.message(f"executor: {session.label}")
         queue = deque(
@@ -308,8 +387,9 @@ class _Scheduler:
             if session.shares_memory:
                 check_concurrent_memory([p.case for p in self.plans], session.slots, self.registry)
             self._loop(session, queue, outcome, results)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             outcome.interrupted = True
+            outcome.stopped_by = exc.name if isinstance(exc, Terminated) else "SIGINT"
             self._abort(session, outcome, results, root)
         except (OutputError, ExecutorLost) as exc:
             outcome.fault = str(exc)
@@ -323,6 +403,7 @@ class _Scheduler:
         outcome.not_started = [t.case_id for t in (*self.suspects, *queue)]
         if self.stop.is_set() and not outcome.fault:
             outcome.interrupted = True
+            outcome.stopped_by = outcome.stopped_by or "SIGINT"
 
     def _loop(self, session: ExecutorSession, queue: deque[CaseTask], outcome: StudyRun, results: dict[str, CaseResult]) -> None:
         while True:
@@ -336,7 +417,7 @@ class _Scheduler:
                 return
             session.poll(POLL_INTERVAL)
             if isinstance(self.stop, Interrupts) and self.stop.abort.is_set():
-                raise KeyboardInterrupt  # the second Ctrl-C, if it was swallowed where it landed
+                self.stop.raise_abort()  # the second Ctrl-C (or SIGTERM), if it was swallowed where it landed
             self.progress.tick()
             while self.finished:
                 self._handle(self.finished.popleft(), outcome, results)
@@ -383,23 +464,37 @@ class _Scheduler:
 
 
 class Interrupts(threading.Event):
-    """Set by the first Ctrl-C (no new case starts); :attr:`abort` is set by the second."""
+    """Set by the first Ctrl-C (no new case starts); :attr:`abort` is set by the second, or
+    by SIGTERM or SIGHUP (:attr:`signum` says which)."""
 
     def __init__(self) -> None:
         super().__init__()
         self.abort = threading.Event()
+        self.signum = int(signal.SIGINT)
+
+    def raise_abort(self) -> None:
+        """Raise what aborts the running cases: :class:`KeyboardInterrupt`, or
+        :class:`~sphkit.errors.Terminated` for SIGTERM and SIGHUP."""
+        if self.signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise Terminated(self.signum)
+
+
+#: The signals that stop a study at once, as a second Ctrl-C does (their sender rarely
+#: waits: ``timeout`` and CI runners follow with SIGKILL, a closed terminal is gone).
+STOP_NOW = (signal.SIGTERM, signal.SIGHUP)
 
 
 @contextmanager
 def graceful_interrupts(stop: Interrupts, notify: Callable[[str], None]) -> Iterator[Interrupts]:
     """While inside, the first SIGINT sets ``stop`` (no new case starts, the running
     ones finish) and the second sets ``stop.abort`` and raises :class:`KeyboardInterrupt`
-    (abort). A KeyboardInterrupt that lands where Python cannot raise it (inside a
-    C callback, e.g. of numba's compiler) is not printed: the scheduler sees
-    ``stop.abort`` at its next look and aborts then; after an abort no exception of a
-    finaliser is printed (objects the interrupt left half-built fail in their own
-    way: once in a full suite on a loaded machine, an llvmlite object's ``__del__``).
-    Only in the main thread; elsewhere a no-op."""
+    (abort); SIGTERM and SIGHUP abort at once (:class:`~sphkit.errors.Terminated`). An
+    interrupt that lands where Python cannot raise it (inside a C callback, e.g. of
+    numba's compiler) is not printed: the scheduler sees ``stop.abort`` at its next look
+    and aborts then; after an abort no exception of a finaliser is printed (objects the
+    interrupt left half-built fail in their own way: once in a full suite on a loaded
+    machine, an llvmlite object's ``__del__``). Only in the main thread; elsewhere a no-op."""
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
@@ -415,17 +510,26 @@ def graceful_interrupts(stop: Interrupts, notify: Callable[[str], None]) -> Iter
             stop.abort.set()
             raise KeyboardInterrupt
 
+    def stop_now(signum: int, frame: object) -> None:
+        stop.signum = int(signum)
+        stop.set()
+        stop.abort.set()
+        raise Terminated(signum)
+
     def unraisable(info: sys.UnraisableHookArgs) -> None:
         # once aborting, an object torn down half-built by the interrupt (numba's and
         # llvmlite's, in their finalisers) may fail in its own way too: not printed either
-        if info.exc_type is not KeyboardInterrupt and not stop.abort.is_set():
+        if not issubclass(info.exc_type, KeyboardInterrupt) and not stop.abort.is_set():
             previous_hook(info)
 
-    previous = signal.signal(signal.SIGINT, handler)
+    previous = {signal.SIGINT: signal.signal(signal.SIGINT, handler)}
+    for signum in STOP_NOW:
+        previous[signum] = signal.signal(signum, stop_now)
     previous_hook, sys.unraisablehook = sys.unraisablehook, unraisable
     try:
         yield stop
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, action in previous.items():
+            signal.signal(signum, signal.SIG_DFL if action is None else action)
         if not stop.abort.is_set():  # aborting: finalisers still run until the process exits
             sys.unraisablehook = previous_hook

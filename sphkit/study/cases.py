@@ -75,10 +75,18 @@ def case_config(study: str, variant: str, result: Resolved) -> Case:
 
 
 def signature(case: Case) -> str:
-    data = case.to_dict()
-    for key in ("case", "sweep", "study"):
-        data.pop(key)
-    return canonical(data)
+    """What a case computes (its configuration without its names), as text: equal
+    configurations, equal text. The validated models serialise their fields in a fixed
+    order, and component parameters come out of their ``Params`` model in its order."""
+    return "\n".join(
+        (
+            case.variant,
+            canonical(case.scene.to_yaml()),
+            case.scheme.model_dump_json(),
+            case.run.model_dump_json(),
+            canonical([m.to_yaml() for m in case.metrics]),
+        )
+    )
 
 
 

@@ -12,14 +12,20 @@ itself:
 * the equation of state must give a finite, positive sound speed at the
   scene's reference density;
 * the scene's particles must have finite positions and positive, finite
-  densities and masses;
+  densities and masses, and there must be at least two of them (a particle alone
+  has no neighbour in its kernel's support: no SPH sum);
+* a scene with walls needs a boundary treatment, and the corrections, viscosity
+  and boundaries must be of classes the assembly knows: the assembly's own sorting
+  of the parts (:func:`sphkit.assembly._sort`, what ``run`` refuses) is asked;
 * the memory a case needs must fit in the machine's (an estimate, from the
   particle count: :func:`estimate_memory`).
 
 A scene is asked for its dimension (class attribute ``dimension``) and particle
 count (method ``estimate_particles()``) when it has them, so that a study too
 large for the machine is refused without building it; otherwise it is built
-(once per distinct scene). Every finding names the key path it is about;
+(once per distinct scene). Each distinct scene, component and combination of
+parts is looked at once per study (a sweep of 10^5 cases costs 10^5 look-ups,
+not 10^5 instantiations). Every finding names the key path it is about;
 :mod:`sphkit.study.load` places it at the line that wrote the value.
 """
 
@@ -28,20 +34,23 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable, Sequence
+from typing import Any
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from sphkit.components import KernelCorrection
+from sphkit.components import Component, KernelCorrection
 from sphkit.errors import ConfigError, Problem, SphkitError
 from sphkit.registry import Registry
 from sphkit.scene import SceneSetup
 from sphkit.study.cases import Case
 from sphkit.study.diagnostics import KeyPath
+from sphkit.study.model import ComponentSpec
 from sphkit.study.specs import instantiate
-from sphkit.study.yamlio import canonical
 
 __all__ = [
+    "CheckMemo",
     "Finding",
     "SceneFacts",
     "bytes_per_particle",
@@ -51,6 +60,7 @@ __all__ = [
     "estimate_memory",
     "format_bytes",
     "machine_memory",
+    "max_cases",
 ]
 
 #: Set to a number of bytes (``8G``, ``512M`` allowed) to check memory against it instead of
@@ -63,6 +73,11 @@ PROCESS_OVERHEAD = 300 * 2**20
 BUILD_BYTES_PER_PARTICLE = 1000
 #: Smallest accepted ratio of smoothing length to particle spacing.
 MIN_H_FACTOR = 1.0
+#: Memory a case takes while a study is validated (its resolved configuration, its checks:
+#: about 11 KiB each at the peak of a 10^5-case sweep), with a margin.
+VALIDATION_BYTES_PER_CASE = 16 * 2**10
+#: The most cases of one study when the machine's memory is unknown.
+MAX_CASES_UNKNOWN_MEMORY = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -88,7 +103,40 @@ class SceneFacts:
     n: int | None = None
     rho0: float | None = None
     spacing: float | None = None
+    #: Whether the scene has walls (``None``: not built, unknown).
+    walls: bool | None = None
     problems: list[tuple[KeyPath, str, str | None]] = field(default_factory=list)
+
+
+@dataclass
+class CheckMemo:
+    """What the checks of one study have looked at already: scenes by their spec,
+    components by category and spec, the machine's memory, the assembly's verdicts."""
+
+    scenes: dict[str, SceneFacts] = field(default_factory=dict)
+    #: By category and spec object (the cases of a study share their spec objects; each
+    #: entry holds its spec, so that the id stays its own while the memo lives).
+    components: dict[tuple[str, int], tuple[ComponentSpec, Component | SphkitError]] = field(default_factory=dict)
+    sound_speeds: dict[tuple[int, float], tuple[ComponentSpec, float | str | None]] = field(default_factory=dict)
+    assembly: dict[tuple[int, ...], tuple[Any, list[Problem]]] = field(default_factory=dict)
+
+    def component(self, registry: Registry, category: str, spec: ComponentSpec) -> Component:
+        """``instantiate(registry, category, spec)``, once per spec; raises its SphkitError."""
+        key = (category, id(spec))
+        if key not in self.components:
+            try:
+                self.components[key] = (spec, instantiate(registry, category, spec))
+            except SphkitError as exc:
+                self.components[key] = (spec, exc)
+        found = self.components[key][1]
+        if isinstance(found, SphkitError):
+            raise found
+        return found
+
+    @cached_property
+    def memory(self) -> int | None:
+        """:func:`machine_memory`, asked once."""
+        return machine_memory()
 
 
 # -- memory -----------------------------------------------------------------------------
@@ -110,6 +158,21 @@ def machine_memory() -> int | None:
         return None
 
 
+def max_cases() -> tuple[int, str]:
+    """The most cases one study may have, and why: as many as validating them fits in half
+    of the machine's memory (each is resolved and checked before anything runs; 10^5 take
+    seconds), or :data:`MAX_CASES_UNKNOWN_MEMORY` on a machine that does not say."""
+    memory = machine_memory()
+    if memory is None:
+        return MAX_CASES_UNKNOWN_MEMORY, "the most sphkit validates on a machine whose memory it cannot tell"
+    limit = max(1, memory // 2 // VALIDATION_BYTES_PER_CASE)
+    of = f"the {format_bytes(memory)} of {MEMORY_ENV}" if os.environ.get(MEMORY_ENV, "").strip() else f"this machine's {format_bytes(memory)}"
+    return limit, (
+        f"validating a case takes about {format_bytes(VALIDATION_BYTES_PER_CASE)} of memory, and {limit:,} cases "
+        f"fill half of {of}"
+    )
+
+
 def format_bytes(n: float) -> str:
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
         if abs(n) < 1024 or unit == "PiB":
@@ -129,20 +192,26 @@ def expected_neighbours(dim: int, support: float, h_factor: float) -> float:
     return _ball(dim, support * h_factor) - 1.0
 
 
-def bytes_per_particle(dim: int, support: float, h_factor: float, skin: float, n_outputs: int) -> int:
+def bytes_per_particle(
+    dim: int, support: float, h_factor: float, skin: float, n_outputs: int, n_particles: int | None = None
+) -> int:
     """Bytes one particle of a case needs, roughly.
 
     The state and rate arrays (position, velocity, density, mass, pressure,
     sound speed, filtered velocity, velocity gradient and stress: about
     ``3 dim + 4 + 2 dim^2`` columns) in four copies (state, rates and the
     integrator's stages), the kernel-correction data, the neighbour list (``int32``
-    per pair, the search radius grown by the skin) and the snapshots kept in
-    memory until they are written; times 1.5 for temporaries.
+    per pair, the search radius grown by the skin, and never more than the
+    ``n_particles`` of the scene: a support larger than the scene holds them all)
+    and the snapshots kept in memory until they are written; times 1.5 for
+    temporaries.
     """
     columns = 3 * dim + 4 + 2 * dim * dim
     state = 8 * columns * 4
     corrections = 8 * (1 + dim + dim * dim)
     pairs = _ball(dim, (support + skin) * h_factor)
+    if n_particles is not None:
+        pairs = min(pairs, float(n_particles))
     neighbours = 4 * pairs * 2  # indices, and the same again while a list is rebuilt
     snapshots = 8 * (2 * dim + 3) * (n_outputs + 2)
     return int(1.5 * (state + corrections + neighbours + snapshots))
@@ -151,7 +220,7 @@ def bytes_per_particle(dim: int, support: float, h_factor: float, skin: float, n
 def estimate_memory(case: Case, n_particles: int, dim: int, support: float) -> int:
     """Bytes a case with ``n_particles`` needs (see :func:`bytes_per_particle`)."""
     s = case.scheme
-    per = bytes_per_particle(dim, support, s.h_factor, s.neighbours.skin, len(case.run.output_times))
+    per = bytes_per_particle(dim, support, s.h_factor, s.neighbours.skin, len(case.run.output_times), n_particles)
     return int(n_particles) * per
 
 
@@ -162,7 +231,7 @@ def scene_facts(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
     """Dimension, particle count and reference density of a case's scene, and the
     problems of its particles (building the scene unless it can estimate)."""
 
-    key = canonical(case.scene.to_yaml())
+    key = repr(case.scene)
     if cache is not None and key in cache:
         return cache[key]
     facts = SceneFacts()
@@ -208,6 +277,7 @@ def scene_facts(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
     facts.n = int(setup.n)
     facts.rho0 = float(setup.rho0)
     facts.spacing = float(setup.spacing)
+    facts.walls = setup.walls is not None
     facts.problems += _particle_problems(setup)
     return _store(cache, key, facts)
 
@@ -223,6 +293,15 @@ def _particle_problems(setup: SceneSetup) -> list[tuple[KeyPath, str, str | None
     if setup.n == 0:
         out.append(((), "the scene has no particles", "a layout that places at least one particle"))
         return out
+    if setup.n == 1:
+        out.append(
+            (
+                (),
+                "the scene has a single particle: it has no neighbour inside its kernel's support, so "
+                "there is no SPH sum to take (a body smaller than the particle spacing?)",
+                "a scene of at least two particles: a larger body or a finer spacing",
+            )
+        )
     if not (math.isfinite(setup.rho0) and setup.rho0 > 0):
         out.append(((), f"the reference density rho0 = {setup.rho0!r} is not a positive number", "rho0 > 0"))
     if not (math.isfinite(setup.spacing) and setup.spacing > 0):
@@ -236,14 +315,53 @@ def _particle_problems(setup: SceneSetup) -> list[tuple[KeyPath, str, str | None
     return out
 
 
-def check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | None = None) -> list[Finding]:
+def check_case(case: Case, registry: Registry, memo: CheckMemo | None = None) -> list[Finding]:
     """Every cross-field and physical problem of one resolved case."""
     return [
         Finding(f.case, f.path, f.message.replace("{cases}", f"case '{case.id}'"), f.expected, f.found)
         if f.merge
         else f
-        for f in _check_case(case, registry, cache)
+        for f in _check_case(case, registry, memo or CheckMemo())
     ]
+
+
+def _assembly_refusals(case: Case, facts: SceneFacts, registry: Registry, memo: CheckMemo) -> list[Finding]:
+    """What the assembly refuses in this combination of parts and scene (walls without a
+    boundary treatment, two treatments, parts of classes it cannot place), asked of the
+    assembly itself: ``run`` refuses exactly this. Correction order is :func:`_correction_order`'s."""
+    from sphkit.assembly import SchemeParts, _sort  # the engine: imported when a scene was built
+
+    if facts.walls is None:
+        return []
+    s = case.scheme
+    specs = (s.kernel, s.eos, s.formulation, s.viscosity, *s.corrections, None, *s.boundaries, None, *s.body_forces)
+    key = (int(facts.walls), *map(id, specs))
+    if key not in memo.assembly:
+        try:
+            made: dict[str, Any] = {
+                "kernel": memo.component(registry, "kernel", s.kernel),
+                "eos": memo.component(registry, "eos", s.eos),
+                "formulation": memo.component(registry, "formulation", s.formulation),
+                "viscosity": memo.component(registry, "viscosity", s.viscosity),
+                "corrections": [memo.component(registry, "correction", c) for c in s.corrections],
+                "boundaries": [memo.component(registry, "boundary", b) for b in s.boundaries],
+                "body_forces": [memo.component(registry, "body_force", f) for f in s.body_forces],
+            }
+            parts = SchemeParts(**made)
+        except SphkitError:
+            memo.assembly[key] = (specs, [])  # a component that cannot be created: the schema checks say why
+        else:
+            try:
+                _sort(parts, facts.walls)
+                memo.assembly[key] = (specs, [])
+            except ConfigError as exc:
+                memo.assembly[key] = (specs, [p for p in exc.problems if not _about_order(p)])
+    return [Finding(case, p.path or ("scheme",), p.message, p.expected, p.found) for p in memo.assembly[key][1]]
+
+
+def _about_order(problem: Problem) -> bool:
+    path = problem.path
+    return len(path) == 3 and path[:2] == ("scheme", "corrections") and isinstance(path[2], int) and "requires" in problem.message
 
 
 def _correction_order(case: Case, registry: Registry) -> list[Finding]:
@@ -270,7 +388,7 @@ def _correction_order(case: Case, registry: Registry) -> list[Finding]:
     return out
 
 
-def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | None) -> list[Finding]:
+def _check_case(case: Case, registry: Registry, memo: CheckMemo) -> list[Finding]:
 
     out: list[Finding] = []
     s = case.scheme
@@ -286,11 +404,11 @@ def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
                 found=repr(hf),
             )
         )
-    facts = scene_facts(case, registry, cache)
+    facts = scene_facts(case, registry, memo.scenes)
     for path, message, expected in facts.problems:
         out.append(Finding(case, ("scene",) + path, message, expected))
     try:
-        kernel = instantiate(registry, "kernel", s.kernel)
+        kernel = memo.component(registry, "kernel", s.kernel)
     except SphkitError:
         return out  # reported by the schema checks
     dim = facts.dim
@@ -305,12 +423,13 @@ def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
             )
         )
     out += _correction_order(case, registry)
+    out += _assembly_refusals(case, facts, registry, memo)
     support = float(kernel.support)
     if dim is not None:
         have = expected_neighbours(dim, support, hf)
         for index, spec in enumerate(s.corrections):
             try:
-                correction = instantiate(registry, "correction", spec)
+                correction = memo.component(registry, "correction", spec)
             except SphkitError:
                 continue
             required = getattr(correction, "required_neighbours", None)
@@ -320,7 +439,18 @@ def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
                 need = float(dim + 1)  # a first-order fit in dim dimensions
             else:
                 continue
-            if have < need:
+            if facts.n is not None and facts.n > 1 and facts.n - 1 < need:  # no h_factor gives more neighbours
+                out.append(
+                    Finding(
+                        case,
+                        ("scheme", "corrections", index),
+                        f"'{spec.name}' needs at least {need:g} neighbours in the kernel's support, but the scene has "
+                        f"only {facts.n} particles: its correction matrix would be singular",
+                        expected=f"a scene of more than {need:g} particles",
+                        found=f"{facts.n} particles",
+                    )
+                )
+            elif have < need and (facts.n is None or facts.n > 1):
                 out.append(
                     Finding(
                         case,
@@ -334,12 +464,9 @@ def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
                 )
     rho0 = facts.rho0
     if rho0 is not None and math.isfinite(rho0) and rho0 > 0:
-        try:
-            c0: float | None = float(instantiate(registry, "eos", s.eos).reference_sound_speed(rho0))
-        except (SphkitError, NotImplementedError):
-            c0 = None  # reported by the schema checks, or an EOS that cannot tell
-        except Exception as exc:  # noqa: BLE001 - a plugin's EOS may fail in any way
-            out.append(Finding(case, ("scheme", "eos"), f"the equation of state fails at rho0 = {rho0:g}: {type(exc).__name__}: {exc}"))
+        c0 = _sound_speed(s.eos, rho0, registry, memo)
+        if isinstance(c0, str):
+            out.append(Finding(case, ("scheme", "eos"), f"the equation of state fails at rho0 = {rho0:g}: {c0}"))
             c0 = None
         if c0 is not None and math.isfinite(c0) and c0 > 0 and facts.spacing:
             out += _step_count(case, hf * facts.spacing, c0)
@@ -356,7 +483,7 @@ def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
             )
     if s.timestep.mode == "fixed":
         out += _step_count(case, None, None)
-    memory = machine_memory()
+    memory = memo.memory
     if memory is not None and facts.n is not None and dim is not None:
         need_bytes = estimate_memory(case, facts.n, dim, support) + PROCESS_OVERHEAD
         if need_bytes > memory:
@@ -372,6 +499,21 @@ def _check_case(case: Case, registry: Registry, cache: dict[str, SceneFacts] | N
                 )
             )
     return out
+
+
+def _sound_speed(eos: ComponentSpec, rho0: float, registry: Registry, memo: CheckMemo) -> float | str | None:
+    """The EOS's sound speed at ``rho0``; ``None`` if it cannot tell (or cannot be created:
+    the schema checks say why), the failure in words if it fails."""
+    key = (id(eos), rho0)
+    if key not in memo.sound_speeds:
+        try:
+            c0: float | str | None = float(memo.component(registry, "eos", eos).reference_sound_speed(rho0))
+        except (SphkitError, NotImplementedError):
+            c0 = None
+        except Exception as exc:  # noqa: BLE001 - a plugin's EOS may fail in any way
+            c0 = f"{type(exc).__name__}: {exc}"
+        memo.sound_speeds[key] = (eos, c0)
+    return memo.sound_speeds[key][1]
 
 
 def _step_count(case: Case, h: float | None, c0: float | None) -> list[Finding]:
@@ -417,11 +559,11 @@ def _min_h_factor(dim: int, support: float, need: float) -> float:
 
 def check_cases(cases: Iterable[Case], registry: Registry) -> list[Finding]:
     """:func:`check_case` for every case (each distinct scene built once)."""
-    cache: dict[str, SceneFacts] = {}
+    memo = CheckMemo()
     out: list[Finding] = []
     merged: dict[tuple[KeyPath, str], list[Finding]] = {}
     for case in cases:
-        for finding in _check_case(case, registry, cache):
+        for finding in _check_case(case, registry, memo):
             if finding.merge is None:
                 out.append(finding)
                 continue
@@ -434,7 +576,8 @@ def check_cases(cases: Iterable[Case], registry: Registry) -> list[Finding]:
         group = merged.get((finding.path, finding.merge or "")) if finding.merge else None
         if group:
             ids = [f"'{f.case.id}'" for f in group]
-            names = f"case {ids[0]}" if len(ids) == 1 else f"each of the cases {', '.join(ids)}"
+            shown = ", ".join(ids[:5]) + (f" and {len(ids) - 5:,} more" if len(ids) > 5 else "")
+            names = f"case {ids[0]}" if len(ids) == 1 else f"each of the cases {shown}"
             out[index] = Finding(finding.case, finding.path, finding.message.replace("{cases}", names), finding.expected, finding.found)
     return out
 
@@ -451,14 +594,14 @@ def check_concurrent_memory(cases: Sequence[Case], slots: int, registry: Registr
     memory = machine_memory()
     if memory is None or slots <= 1:
         return
-    cache: dict[str, SceneFacts] = {}
+    memo = CheckMemo()
     estimates = []
     for case in cases:
-        facts = scene_facts(case, registry, cache)
+        facts = scene_facts(case, registry, memo.scenes)
         if facts.n is None or facts.dim is None:
             continue
         try:
-            support = float(instantiate(registry, "kernel", case.scheme.kernel).support)
+            support = float(memo.component(registry, "kernel", case.scheme.kernel).support)
         except SphkitError:
             continue
         estimates.append(estimate_memory(case, facts.n, facts.dim, support) + PROCESS_OVERHEAD)

@@ -24,7 +24,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticCustomError
 
-from sphkit.errors import Problem
+from sphkit.errors import Problem, printable
 
 KeyPath = tuple[str | int, ...]
 
@@ -120,6 +120,8 @@ def _show(value: Any) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, str):
+        if not value.isprintable():  # a double-quoted YAML string, its control characters escaped
+            return '"' + printable(value, quoted=True) + '"'
         return "''" if value == "" else "'" + value.replace("'", "''") + "'"
     if isinstance(value, Mapping):
         return "{" + ", ".join(f"{k}: {_show(v)}" for k, v in value.items()) + "}"
@@ -140,6 +142,8 @@ _COMPARISONS = {
     "less_than": ("lt", "<"),
     "less_than_equal": ("le", "<="),
 }
+#: Errors of a value that should have been a number.
+_NUMBER_TYPES = frozenset({"int_type", "int_parsing", "int_from_float", "float_type", "float_parsing", "finite_number"})
 _TYPE_WORDS = {
     "int_type": "an integer",
     "int_parsing": "an integer",
@@ -187,6 +191,9 @@ def describe(error: Mapping[str, Any], path: KeyPath, model: type[BaseModel] | N
         if allowed is not None:
             message += did_you_mean(str(key), allowed)
         return Issue(path, message, one_of(allowed) if allowed is not None else None, kind="unknown_key")
+    if isinstance(value, bool) and (kind in _COMPARISONS or kind in _NUMBER_TYPES):
+        limit = f" {_COMPARISONS[kind][1]} {_number(ctx.get(_COMPARISONS[kind][0]))}" if kind in _COMPARISONS else ""
+        return Issue(path, f"expected a number{limit}, found the boolean {show(value)}: true and false are not numbers")
     if kind in _COMPARISONS:
         short, op = _COMPARISONS[kind]
         return Issue(path, f"expected a number {op} {_number(ctx.get(short))}, found {show(value)}")

@@ -20,8 +20,10 @@ runnable study.
 
 from __future__ import annotations
 
+import gc
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,10 +33,11 @@ from pydantic import ValidationError
 from sphkit.errors import ConfigError, Problem, format_path
 from sphkit.registry import Registry
 from sphkit.study.cases import Case, build_cases
-from sphkit.study.checks import check_cases
+from sphkit.study.checks import check_cases, max_cases
 from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, one_of, show, unique_issues
 from sphkit.study.merge import origin
-from sphkit.study.model import MAX_CASES, ComponentSpec, OutputsConfig, ReportConfig, RunConfig, SchemeConfig, SweepConfig
+from sphkit.study.model import ComponentSpec, OutputsConfig, ReportConfig, RunConfig, SchemeConfig, SweepConfig
+from sphkit.study.specs import SpecChecks
 from sphkit.study.sweep import SweepEntry, effective_keys, expand_sweep, related
 from sphkit.study.variants import Resolved, resolve_document
 from sphkit.study.yamlio import SourceMap, YamlDocument, canonical, load_yaml_document, parse_yaml
@@ -96,17 +99,34 @@ def load_study(path: str | Path, registry: Registry) -> Study:
         With every problem found in the file.
     """
     doc = load_yaml_document(path)
-    return _study_from_document(doc, registry, Path(path))
+    with _collector_paused():
+        return _study_from_document(doc, registry, Path(path))
 
 
 def load_study_text(text: str, registry: Registry, file: str | None = None) -> Study:
     """Like :func:`load_study`, from YAML text (``file`` names it in messages)."""
-    return _study_from_document(parse_yaml(text, file=file), registry, Path(file) if file else None)
+    with _collector_paused():
+        return _study_from_document(parse_yaml(text, file=file), registry, Path(file) if file else None)
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused while a study is resolved: resolving
+    allocates many objects that live on (the cases) and almost no garbage cycles, and the
+    collector's passes over the growing heap took half the time of a 10^5-case sweep."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 
 def _too_many_cases(raw: Any) -> Issue | None:
-    """Variants times sweep combinations above :data:`MAX_CASES`, counted before anything is resolved."""
+    """Variants times sweep combinations above :func:`~sphkit.study.checks.max_cases`,
+    counted before anything is resolved."""
     if not isinstance(raw, Mapping):
         return None
     variants = raw.get("variants")
@@ -116,13 +136,15 @@ def _too_many_cases(raw: Any) -> Issue | None:
     zipped = sweep.get("zip") if isinstance(sweep.get("zip"), Mapping) else {}
     combos = math.prod(len(v) for v in product.values() if isinstance(v, list))
     combos *= max((len(v) for v in zipped.values() if isinstance(v, list)), default=1)
-    if n_variants * max(combos, 1) <= MAX_CASES:
+    n_cases = n_variants * max(combos, 1)
+    limit, why = max_cases()
+    if n_cases <= limit:
         return None
     return Issue(
-        ("variants",) if n_variants > MAX_CASES or combos <= 1 else ("sweep",),
-        f"{n_variants} variant(s) times {combos:,} sweep combination(s) make {n_variants * combos:,} cases, "
-        f"more than {MAX_CASES:,} in one study",
-        "fewer variants or sweep values, or several studies",
+        ("variants",) if n_variants > limit or combos <= 1 else ("sweep",),
+        f"{n_variants} variant(s) times {combos:,} sweep combination(s) make {n_cases:,} cases, more than "
+        f"{limit:,} in one study: {why}",
+        "fewer variants or sweep values, or the sweep split into several studies",
     )
 
 
@@ -131,7 +153,8 @@ def _study_from_document(doc: YamlDocument, registry: Registry, file: Path | Non
     too_many = _too_many_cases(raw)
     if too_many is not None:
         raise ConfigError(_problems(doc, [too_many]))
-    base, issues = resolve_document(raw, registry)
+    checks = SpecChecks(registry)  # each distinct component spec is checked once, however many cases
+    base, issues = resolve_document(raw, checks)
     sweep: SweepConfig | None = None
     if isinstance(raw, Mapping) and raw.get("sweep") is not None:
         try:
@@ -141,7 +164,7 @@ def _study_from_document(doc: YamlDocument, registry: Registry, file: Path | Non
     resolved: list[tuple[tuple[SweepEntry, ...], Resolved]] = []
     if sweep is not None and sweep.keys():
         assert isinstance(raw, Mapping)
-        resolved, sweep_issues = expand_sweep(raw, sweep, {i.key for i in issues}, registry)
+        resolved, sweep_issues = expand_sweep(raw, sweep, {i.key for i in issues}, checks)
         issues += sweep_issues
     elif base is not None:
         resolved = [((), base)]
@@ -151,7 +174,7 @@ def _study_from_document(doc: YamlDocument, registry: Registry, file: Path | Non
         effective = None
         if sweep is not None and sweep.keys():
             assert isinstance(raw, Mapping)
-            effective = effective_keys(raw, sweep, base, registry)
+            effective = effective_keys(raw, sweep, base, checks)
         cases, id_issues = build_cases(base.doc.study, variants, resolved, effective)
         issues += id_issues
         if not issues:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping
 from typing import Any
 
@@ -20,14 +19,18 @@ def merge_scheme(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[s
       spec (parameters of a different component are not inherited); with the
       same name (or no name) its parameters merge onto the base's;
     * lists and every other value replace.
+
+    The merged mappings are new; values neither side changes are shared with the
+    inputs (nothing that reads a scheme changes it), so a merge costs the size of
+    the override, once per variant and sweep combination.
     """
     spec_slots = {name for name, _, is_list in component_slots(SchemeConfig) if not is_list}
-    out = copy.deepcopy(dict(base))
+    out = dict(base)
     for key, value in override.items():
         if key in out:
             out[key] = _merge(out[key], value, spec=key in spec_slots)
         else:
-            out[key] = copy.deepcopy(value)
+            out[key] = value
     return out
 
 
@@ -38,13 +41,12 @@ def _merge(base: Any, over: Any, *, spec: bool) -> Any:
         return base
     if isinstance(base, Mapping) and isinstance(over, Mapping):
         if "name" in base and "name" in over and base["name"] != over["name"]:
-            return copy.deepcopy(dict(over))
+            return dict(over)
         out = dict(base)
         for key, value in over.items():
-            out[key] = _merge(out[key], value, spec=False) if key in out else copy.deepcopy(value)
+            out[key] = _merge(out[key], value, spec=False) if key in out else value
         return out
-    return copy.deepcopy(over)
-
+    return over
 
 
 def origin(path: KeyPath, variant: str, base: Mapping[str, Any], override: Mapping[str, Any]) -> KeyPath:

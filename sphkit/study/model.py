@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import PurePosixPath, PureWindowsPath
 from typing import Annotated, Any, Literal
 
@@ -29,6 +30,7 @@ from pydantic import (
 from sphkit.study.diagnostics import custom_error, did_you_mean, one_of, show
 
 __all__ = [
+    "MAX_NAME_LENGTH",
     "NAME_RE",
     "Category",
     "ClaimRule",
@@ -44,8 +46,13 @@ __all__ = [
     "component_slots",
 ]
 
-#: Study and variant names: they name directories.
-NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
+#: Study and variant names: they name directories (matched whole: ``fullmatch``).
+NAME_RE = re.compile(r"[A-Za-z0-9_-]+")
+#: The longest study or variant name: a case directory is the variant's name and up to 50
+#: characters of sweep values and hash, well inside the 255 bytes a file name may have.
+MAX_NAME_LENGTH = 100
+#: The longest name of one directory (``NAME_MAX`` of the usual file systems).
+MAX_FILE_NAME_BYTES = 255
 
 
 class _Model(BaseModel):
@@ -127,10 +134,17 @@ class Category:
 
 def component_slots(model: type[BaseModel]) -> Iterator[tuple[str, str, bool]]:
     """The component fields of ``model``: ``(field name, category, is a list)``."""
-    for name, info in model.model_fields.items():
-        for meta in info.metadata:
-            if isinstance(meta, Category):
-                yield name, meta.name, _is_list(info.annotation)
+    yield from _component_slots(model)
+
+
+@lru_cache(maxsize=None)
+def _component_slots(model: type[BaseModel]) -> tuple[tuple[str, str, bool], ...]:
+    return tuple(
+        (name, meta.name, _is_list(info.annotation))
+        for name, info in model.model_fields.items()
+        for meta in info.metadata
+        if isinstance(meta, Category)
+    )
 
 
 def _is_list(annotation: Any) -> bool:
@@ -219,9 +233,6 @@ class SchemeConfig(_Model):
 MAX_SERIES_ROWS = 1_000_000
 #: At most this many checkpoints of one case (``t_end / checkpoint_interval``).
 MAX_CHECKPOINTS = 100_000
-#: At most this many cases (variants times sweep combinations) in one study: each is
-#: validated before anything runs (about 2 ms a case), and each gets a directory.
-MAX_CASES = 2_000
 
 
 class WatchdogConfig(_Model):
@@ -357,8 +368,15 @@ class OutputsConfig(_Model):
                 f"'~' is not expanded in outputs.dir, found {show(value)}: it would make a directory called '~'",
                 expected="a path relative to the working directory, or give a home path on the command line with --output",
             )
-        if ".." in PurePosixPath(value.replace("\\", "/")).parts:
+        parts = PurePosixPath(value.replace("\\", "/")).parts
+        if ".." in parts:
             raise custom_error(f"the results directory must not contain '..', found {show(value)}")
+        long = next((part for part in parts if len(part.encode("utf-8")) > MAX_FILE_NAME_BYTES), None)
+        if long is not None:
+            raise custom_error(
+                f"a directory name has at most {MAX_FILE_NAME_BYTES} bytes (the file system's limit), found "
+                f"{len(long.encode('utf-8'))}: {show(long, 40)}"
+            )
         return value
 
 
@@ -476,10 +494,9 @@ class StudyDocument(_Model):
     @field_validator("study")
     @classmethod
     def _study_name(cls, value: str) -> str:
-        if not NAME_RE.match(value):
-            raise custom_error(
-                f"a study name has only letters, digits, '_' and '-' (it names a directory), found {show(value)}"
-            )
+        problem = name_problem(value, "a study name")
+        if problem:
+            raise custom_error(problem)
         return value
 
     @field_validator("variants")
@@ -491,13 +508,19 @@ class StudyDocument(_Model):
                 expected="variant-name: {overrides of scheme}",
             )
         for name in value:
-            if not NAME_RE.match(name):
-                raise custom_error(
-                    f"a variant name has only letters, digits, '_' and '-' (it names a directory), "
-                    f"found {show(name)}",
-                    at=(name,),
-                )
+            problem = name_problem(name, "a variant name")
+            if problem:
+                raise custom_error(problem, at=(name,))
         return value
+
+
+def name_problem(name: str, what: str) -> str | None:
+    """Why ``name`` cannot be a study's or a variant's name (``None`` if it can)."""
+    if not NAME_RE.fullmatch(name):
+        return f"{what} has only letters, digits, '_' and '-' (it names a directory), found {show(name)}"
+    if len(name) > MAX_NAME_LENGTH:
+        return f"{what} has at most {MAX_NAME_LENGTH} characters (it names a directory), found {len(name)}: {show(name, 40)}"
+    return None
 
 
 def unknown_variant_message(name: str, variants: list[str]) -> tuple[str, str]:

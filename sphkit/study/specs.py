@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping
+from functools import lru_cache
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
@@ -17,7 +18,7 @@ from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, issues_from_v
 from sphkit.study.model import ComponentSpec, component_slots
 from sphkit.study.yamlio import plain
 
-__all__ = ["check_slots", "instantiate", "param_issues"]
+__all__ = ["SpecChecks", "booleans_mixed_with_numbers", "check_slots", "instantiate", "param_issues", "slot_default"]
 
 
 def instantiate(
@@ -58,26 +59,71 @@ def instantiate(
     except ValidationError as exc:
         issues = param_issues(exc, spec, category, cls.Params, tuple(path))
         raise ConfigError([i.problem(None, None) for i in issues]) from None
+    taken = list(booleans_mixed_with_numbers(spec.params, params.model_dump(mode="python")))
+    if taken:
+        raise ConfigError([Problem(message, path=tuple(path) + where) for where, message in taken])
     return cls(params)
 
 
+class SpecChecks:
+    """The component specs of one study checked against the registry, each distinct spec once.
+
+    A sweep resolves its document once per combination, and most specs are the same in
+    every combination; a spec's check (its entry, its parameters validated, its issues)
+    is remembered by the spec as written (``repr``: ``1`` and ``'1'``, ``1`` and ``true``
+    stay apart), so a study of ``n`` cases costs ``n`` lookups and a check per distinct spec.
+    """
+
+    def __init__(self, registry: Registry) -> None:
+        self.registry = registry
+        self._done: dict[tuple[str, str, str | None], tuple[ComponentSpec | None, list[Issue]]] = {}
+
+    @classmethod
+    def of(cls, source: Registry | SpecChecks) -> SpecChecks:
+        return source if isinstance(source, SpecChecks) else cls(source)
+
+    def check(
+        self, category: str, value: Any, path: KeyPath, *, defaulted: bool = False
+    ) -> tuple[ComponentSpec | None, list[Issue]]:
+        """:func:`_check_spec` of ``value`` at ``path``, from memory when seen before."""
+        slot = str(path[-1]) if defaulted and path else None
+        key = (category, repr(value), slot)
+        done = self._done.get(key)
+        if done is None:
+            done = self._done[key] = _check_spec(self.registry, category, value, (), defaulted=defaulted, slot=slot)
+        spec, issues = done
+        return spec, [issue.under(path) for issue in issues]
+
+
+@lru_cache(maxsize=None)
+def slot_default(model: type[BaseModel], name: str) -> Any:
+    """The default of a field of ``model`` (``None`` if it has none), not to be mutated
+    (asking pydantic costs a signature inspection every time)."""
+    info = model.model_fields.get(name)
+    if info is None or info.is_required():
+        return None
+    default = info.get_default(call_default_factory=True)
+    return None if default is PydanticUndefined else default
+
+
 def check_slots(
-    registry: Registry, model: type[BaseModel], raw: Mapping[str, Any], prefix: KeyPath
+    registry: Registry | SpecChecks, model: type[BaseModel], raw: Mapping[str, Any], prefix: KeyPath
 ) -> tuple[dict[str, Any], list[Issue]]:
     """Check every component spec of ``model`` found in ``raw`` (or defaulted).
 
     Returns the resolved specs by field (parameters completed with their
-    defaults) and the issues.
+    defaults) and the issues. Give a :class:`SpecChecks` to check each distinct
+    spec once over many calls.
     """
+    checks = SpecChecks.of(registry)
     resolved: dict[str, Any] = {}
     issues: list[Issue] = []
     for name, category, is_list in component_slots(model):
         defaulted = name not in raw
         if defaulted:
-            default = model.model_fields[name].get_default(call_default_factory=True)
-            if default is PydanticUndefined or default is None:
+            value = slot_default(model, name)
+            if value is None:
                 continue
-            value = default
         else:
             value = raw[name]
         if is_list:
@@ -85,19 +131,19 @@ def check_slots(
                 continue
             specs = []
             for index, item in enumerate(value):
-                spec, found = _check_spec(registry, category, item, prefix + (name, index))
+                spec, found = checks.check(category, item, prefix + (name, index))
                 issues += found
                 specs.append(spec)
             resolved[name] = specs
         else:
-            spec, found = _check_spec(registry, category, value, prefix + (name,), defaulted=defaulted)
+            spec, found = checks.check(category, value, prefix + (name,), defaulted=defaulted)
             issues += found
             resolved[name] = spec
     return resolved, issues
 
 
 def _check_spec(
-    registry: Registry, category: str, value: Any, path: KeyPath, *, defaulted: bool = False
+    registry: Registry, category: str, value: Any, path: KeyPath, *, defaulted: bool = False, slot: str | None = None
 ) -> tuple[ComponentSpec | None, list[Issue]]:
     try:
         spec = ComponentSpec.from_yaml(value)
@@ -109,7 +155,7 @@ def _check_spec(
         where = path if isinstance(value, str) or defaulted else path + ("name",)
         message = f"unknown {category} '{spec.name}'"
         if defaulted:
-            message += f" (the default when '{path[-1]}' is not given)"
+            message += f" (the default when '{slot or path[-1]}' is not given)"
         if exc.suggestion:
             message += f"; did you mean '{exc.suggestion}'?"
         if exc.available:
@@ -128,7 +174,31 @@ def _check_spec(
         params = params_model.model_validate(dict(spec.params))
     except ValidationError as exc:
         return None, param_issues(exc, spec, category, params_model, path)
+    dumped = params.model_dump(mode="python")
+    taken = [Issue(path + where, message) for where, message in booleans_mixed_with_numbers(spec.params, dumped)]
+    if taken:  # whatever the component's own model allows (a lax pydantic model reads true as 1)
+        return None, taken
     return ComponentSpec(spec.name, plain(params.model_dump(mode="json"))), []
+
+
+def booleans_mixed_with_numbers(given: Any, validated: Any, where: KeyPath = ()) -> Iterator[tuple[KeyPath, str]]:
+    """Where validation read a boolean as a number or a number or string as a boolean
+    (``gamma: true`` as ``gamma = 1``, ``stop: 1`` as ``stop = true``: a component's lax
+    pydantic model does), with the message. ``given`` is the parameters as written,
+    ``validated`` the model's dump in Python mode."""
+    if isinstance(given, bool):
+        if not isinstance(validated, bool) and isinstance(validated, int | float):
+            yield where, f"expected a number, found the boolean {show(given)}: true and false are not numbers"
+    elif isinstance(validated, bool):
+        if isinstance(given, int | float | str):
+            yield where, f"expected true or false, found {show(given)}"
+    elif isinstance(given, Mapping) and isinstance(validated, Mapping):
+        for key, item in given.items():
+            if key in validated:
+                yield from booleans_mixed_with_numbers(item, validated[key], where + (key,))
+    elif isinstance(given, list) and isinstance(validated, list | tuple) and len(given) == len(validated):
+        for index, (item, value) in enumerate(zip(given, validated)):
+            yield from booleans_mixed_with_numbers(item, value, where + (index,))
 
 
 def _non_finite(value: Any, where: KeyPath = ()) -> Iterator[tuple[KeyPath, float]]:

@@ -16,6 +16,7 @@ from sphkit.registry import Registry
 from sphkit.study.cases import case_config, signature
 from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, show, unique_issues
 from sphkit.study.model import ComponentSpec, SchemeConfig, SweepConfig, unknown_variant_message
+from sphkit.study.specs import SpecChecks, slot_default
 from sphkit.study.variants import Resolved, resolve_document
 from sphkit.study.yamlio import canonical
 
@@ -105,8 +106,13 @@ class _BadPath(Exception):
 
 
 def apply_sweep(raw: Mapping[str, Any], entries: Iterable[SweepEntry]) -> dict[str, Any]:
-    """A copy of the document with the sweep values set at their paths."""
-    out = copy.deepcopy(dict(raw))
+    """The document with the sweep values set at their paths, and without its sweep.
+
+    Copy on write: the mappings and lists along each swept path are copied, the rest is
+    shared with ``raw`` (nothing that reads a document changes it), so a combination costs
+    the length of its paths, not the size of the document (which holds the sweep itself).
+    """
+    out = {key: value for key, value in raw.items() if key != "sweep"}  # validated once, by itself
     for entry in entries:
         _set(out, entry.key, entry.value)
     return out
@@ -137,16 +143,17 @@ def _set(doc: dict[str, Any], key: str, value: Any) -> None:
             nxt = {}
         elif isinstance(nxt, str):
             nxt = {"name": nxt}  # a bare-name component spec gains parameters
+        elif isinstance(nxt, Mapping):
+            nxt = dict(nxt)  # copied before it is written: the rest of the document is shared
+        elif isinstance(nxt, list):
+            nxt = list(nxt)
         current[at] = nxt
         current = nxt
 
 
 def _default_yaml(model: type[BaseModel], name: str) -> Any:
-    info = model.model_fields.get(name)
-    if info is None or info.is_required():
-        return None
-    default = info.get_default(call_default_factory=True)
-    return default.to_yaml() if isinstance(default, ComponentSpec) else None
+    default = slot_default(model, name)
+    return default.to_yaml() if isinstance(default, ComponentSpec) else None  # a new value each time
 
 
 def related(a: KeyPath, b: KeyPath) -> bool:
@@ -196,9 +203,10 @@ def expand_sweep(
     raw: Mapping[str, Any],
     sweep: SweepConfig,
     base_keys: set[tuple[KeyPath, str]],
-    registry: Registry,
+    registry: Registry | SpecChecks,
 ) -> tuple[list[tuple[tuple[SweepEntry, ...], Resolved]], list[Issue]]:
     """Resolve every sweep combination; the issues they introduce, placed at the sweep."""
+    checks = SpecChecks.of(registry)
     issues = _check_sweep_keys(raw, sweep)
     bad_keys = {i.path[2] for i in issues if i.kind == "unknown_key"}
     combos = _combinations(sweep)
@@ -222,7 +230,7 @@ def expand_sweep(
             values = ", ".join(f"{e.key} = {show(e.value)}" for e in combo)
             issues.append(Issue(("sweep",), f"the sweep case {values} cannot be applied: {exc}"))
             continue
-        result, found = resolve_document(doc, registry)
+        result, found = resolve_document(doc, checks)
         for issue in found:
             if issue.key in base_keys:
                 continue
@@ -236,7 +244,7 @@ def expand_sweep(
 
 
 def effective_keys(
-    raw: Mapping[str, Any], sweep: SweepConfig, base: Resolved, registry: Registry
+    raw: Mapping[str, Any], sweep: SweepConfig, base: Resolved, registry: Registry | SpecChecks
 ) -> dict[str, set[str]]:
     """For each variant, the sweep keys that change its configuration.
 
@@ -245,6 +253,7 @@ def effective_keys(
     variant, or sets a parameter of a component the variant replaces; such a key
     is left out of the variant's case ids, and the repeated cases are dropped.
     """
+    checks = SpecChecks.of(registry)
     name = base.doc.study
     variants = list(base.variants)
     reference = {v: signature(case_config(name, v, base)) for v in variants}
@@ -252,7 +261,7 @@ def effective_keys(
     for group, table in (("product", sweep.product), ("zip", sweep.zip)):
         for key, values in table.items():
             for index, value in enumerate(values):
-                result, _ = resolve_document(apply_sweep(raw, [SweepEntry(group, key, index, value)]), registry)
+                result, _ = resolve_document(apply_sweep(raw, [SweepEntry(group, key, index, value)]), checks)
                 for v in variants:
                     if result is None or signature(case_config(name, v, result)) != reference[v]:
                         effective[v].add(key)

@@ -16,7 +16,7 @@ from sphkit.registry import Registry
 from sphkit.study.diagnostics import Issue, issues_from_validation, show, unique_issues
 from sphkit.study.merge import merge_scheme, origin
 from sphkit.study.model import ComponentSpec, SchemeConfig, StudyDocument
-from sphkit.study.specs import check_slots
+from sphkit.study.specs import SpecChecks, check_slots
 
 __all__ = ["Resolved", "resolve_document", "resolve_variant"]
 
@@ -29,8 +29,11 @@ class Resolved:
     variants: dict[str, SchemeConfig]
 
 
-def resolve_document(raw: Any, registry: Registry) -> tuple[Resolved | None, list[Issue]]:
-    """Validate a whole document (its sweep aside) and resolve its variants."""
+def resolve_document(raw: Any, registry: Registry | SpecChecks) -> tuple[Resolved | None, list[Issue]]:
+    """Validate a whole document (its sweep aside) and resolve its variants (give a
+    :class:`~sphkit.study.specs.SpecChecks` to check each distinct component spec once
+    over many documents)."""
+    checks = SpecChecks.of(registry)
     if not isinstance(raw, Mapping):
         kind = "nothing (the file is empty)" if raw is None else show(raw)
         return None, [
@@ -42,22 +45,28 @@ def resolve_document(raw: Any, registry: Registry) -> tuple[Resolved | None, lis
         doc = StudyDocument.model_validate(raw)
     except ValidationError as exc:
         issues += issues_from_validation(exc, raw, model=StudyDocument)
-    top, top_issues = check_slots(registry, StudyDocument, raw, ())
+    top, top_issues = check_slots(checks, StudyDocument, raw, ())
     issues += top_issues
 
     variants: dict[str, SchemeConfig] = {}
     scheme_raw = raw.get("scheme")
     if isinstance(scheme_raw, Mapping):
-        _, base_issues = check_slots(registry, SchemeConfig, scheme_raw, ("scheme",))
+        base_specs, base_issues = check_slots(checks, SchemeConfig, scheme_raw, ("scheme",))
         issues += base_issues
         inherited = {(i.path[1:], i.message) for i in issues if i.path[:1] == ("scheme",)}
+        # a variant without overrides is the base scheme, validated just now (its problems are the base's)
+        as_written = doc.scheme.model_copy(update=base_specs) if doc is not None and not base_issues else None
         variants_raw = raw.get("variants", {"base": {}})
         if isinstance(variants_raw, Mapping):
             for name, override in variants_raw.items():
                 override = {} if override is None else override
                 if not isinstance(name, str) or not isinstance(override, Mapping):
                     continue  # reported by the structural check
-                scheme, own = resolve_variant(registry, scheme_raw, override)
+                if not override:
+                    if as_written is not None:
+                        variants[name] = as_written
+                    continue
+                scheme, own = resolve_variant(checks, scheme_raw, override)
                 for issue in own:
                     if (issue.path, issue.message) not in inherited:
                         issues.append(issue.moved(origin(issue.path, name, scheme_raw, override)))
@@ -69,7 +78,7 @@ def resolve_document(raw: Any, registry: Registry) -> tuple[Resolved | None, lis
 
 
 def resolve_variant(
-    registry: Registry, base: Mapping[str, Any], override: Mapping[str, Any]
+    registry: Registry | SpecChecks, base: Mapping[str, Any], override: Mapping[str, Any]
 ) -> tuple[SchemeConfig | None, list[Issue]]:
     """The merged scheme of a variant, or its issues (paths relative to the scheme)."""
     merged = merge_scheme(base, override)
