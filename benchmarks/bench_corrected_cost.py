@@ -24,7 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import block_case, machine_line  # noqa: E402
 
-from sphkit.assembly import Buffers  # noqa: E402
+from sphkit.engine.assembly import Buffers  # noqa: E402
 from sphkit.run.case import build_simulation  # noqa: E402
 
 

@@ -1,7 +1,7 @@
 """The corrected schemes' moment pass against another version of it, in one process.
 
     git worktree add /tmp/before HEAD~1
-    python benchmarks/bench_moment_pass.py --against /tmp/before/sphkit/chain.py [--dim 2 3] [--threads 1 2]
+    python benchmarks/bench_moment_pass.py --against /tmp/before/sphkit/numerics/chain.py [--dim 2 3] [--threads 1 2]
 
 Builds the corrected scheme of ``_common.py`` on a block of fluid (``--n-side``, default
 100 in 2D and 22 in 3D, about 10^4 particles), then the moment pass of the installed
@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import block_case, machine_line  # noqa: E402
 
-from sphkit.chain import make_moment_pass  # noqa: E402
+from sphkit.numerics.chain import make_moment_pass  # noqa: E402
 from sphkit.run.case import build_simulation  # noqa: E402
 
 

@@ -5,7 +5,7 @@ For N points the spacing is ``dx = 1 / sqrt(N)`` and the radius ``2 * 1.3 * dx``
 (about 21 neighbours plus self). Times are medians over the repeats after one
 warm-up call that compiles (or loads the compiled code from the cache); the
 last column is the same search after reordering the points by
-:func:`sphkit.neighbours.spatial_order`. Prints a Markdown table. (Clouds of
+:func:`sphkit.numerics.neighbours.spatial_order`. Prints a Markdown table. (Clouds of
 fewer than 2000 points are searched on one thread.)
 """
 
@@ -21,7 +21,7 @@ from functools import partial
 import numba
 import numpy as np
 
-from sphkit.neighbours import NeighbourList, build_neighbours, spatial_order
+from sphkit.numerics.neighbours import NeighbourList, build_neighbours, spatial_order
 
 
 def median_time(func: Callable[[], object], repeats: int) -> float:

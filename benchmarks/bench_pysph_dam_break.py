@@ -151,7 +151,7 @@ def _pysph_fronts(info: dict) -> dict:
 def run_sphkit(variant: str, resolution: int, threads: int, log) -> dict:
     import numba
 
-    from sphkit.registry import build_registry
+    from sphkit.contract.registry import build_registry
     from sphkit.run.case import build_simulation
     from sphkit.study import dump_yaml, load_study_text, read_yaml
 

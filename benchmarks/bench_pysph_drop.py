@@ -10,7 +10,7 @@ For every kernel, resolution ``nx`` (lattice spacing ``dx = 1/nx``) and thread c
   scheme of the example (Tait EOS with c0 = 1400 and gamma = 7, continuity
   ``sum_j m_j v_ij . grad W_ij``, Monaghan viscosity alpha = 0.1, XSPH eps = 0.5,
   the explicit midpoint rule = PySPH's EPEC) with PySPH's own time-step criterion
-  (``signal="pysph"`` of :class:`sphkit.timestep.TimestepControl`: the pair signal
+  (``signal="pysph"`` of :class:`sphkit.numerics.timestep.TimestepControl`: the pair signal
   speed with c0, CFL 0.3 on both limits, the 50-step start-up ramp), so that both
   codes take the same steps (``--timestep sphkit`` uses sphkit's ``c + |v|``), and
 - PySPH, in a subprocess of the PySPH interpreter (its own venv: PySPH is not a
@@ -30,7 +30,7 @@ semi-major axis ``b = max(y)`` at t = 0.0076 s of both codes against ``1/a`` fro
 the example's own ``exact_solution(tf)``. Both codes get the same thread count.
 OpenMP's wait policy is each code's best on this machine: sphkit runs with its default
 (libgomp's spin-then-sleep, with fewer threads while other processes are busy:
-``sphkit.cores``) unless ``OMP_WAIT_POLICY`` is set; PySPH with
+``sphkit.contract.cores``) unless ``OMP_WAIT_POLICY`` is set; PySPH with
 ``--pysph-wait-policy`` (default ``PASSIVE``, its fastest here: ``default`` leaves the
 variable unset, libgomp's spin-then-sleep, and ``ACTIVE`` always spins).
 sphkit's run time excludes assembly, JIT compilation and the first evaluation
@@ -120,7 +120,7 @@ class CpuWatch:
     """CPU used by other processes (in cores) between construction and :meth:`stop`."""
 
     def __init__(self) -> None:
-        from sphkit.cores import machine_busy, own_cpu
+        from sphkit.contract.cores import machine_busy, own_cpu
 
         self._busy, self._own = machine_busy, own_cpu
         self.t0 = time.perf_counter()
@@ -179,7 +179,7 @@ class SphkitBench:
     def warm_up(self, kernel: str) -> float:
         """Compile (or load from the cache) everything the run loop calls, untimed: at a
         size below and one above the particle count from which sphkit's per-particle
-        loops run in parallel (``sphkit.jit.PARTICLE_LOOPS_PARALLEL_FROM``), on every
+        loops run in parallel (``sphkit.contract.jit.PARTICLE_LOOPS_PARALLEL_FROM``), on every
         thread count."""
         import numba
 
@@ -405,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     import numba
 
     import sphkit
-    import sphkit.jit  # noqa: F401
+    import sphkit.contract.jit  # noqa: F401
 
     print(f"# sphkit vs PySPH: elliptical drop (pysph.examples.elliptical_drop), t_end = {T_END} s\n")
     print(f"- sphkit {getattr(sphkit, '__version__', '?')} at {_git_state()}; numba {numba.__version__}; time step: {args.timestep}'s criterion")
@@ -413,7 +413,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"- PySPH {pysph.version} ({pysph.python}), cython backend, --openmp, extra args: {' '.join(pysph.extra_args) or '-'}")
     else:
         print(f"- PySPH: not run (no --pysph-python and no ${PYSPH_ENV})")
-    sphkit_policy = os.environ.get("OMP_WAIT_POLICY") or "libgomp default (spin, then sleep) with sphkit.cores"
+    sphkit_policy = os.environ.get("OMP_WAIT_POLICY") or "libgomp default (spin, then sleep) with sphkit.contract.cores"
     pysph_policy = pysph.wait_policy if pysph is not None else "-"
     print(f"- machine: {os.cpu_count()} CPUs; load average at start {loadavg()}; OpenMP wait policy: sphkit {sphkit_policy}, PySPH {pysph_policy}")
     print(f"- {args.repeat} alternating runs per case; ratios are per pair of runs, median [range]\n")

@@ -188,7 +188,7 @@ class Example:
     pysph_fixed_resolution: int | None
     metric: str
     #: (where, metric column, table header): ``row`` the metric's row at the last output,
-    #: ``summary`` its summary over the run (:meth:`~sphkit.components.Metric.summarise`)
+    #: ``summary`` its summary over the run (:meth:`~sphkit.contract.components.Metric.summarise`)
     columns: tuple[tuple[str, str, str], ...]
     #: PySPH's run (its numbers from the driver) as a sphkit scene spec
     scene_spec: Callable[[Mapping[str, Any]], dict[str, Any]]
@@ -291,7 +291,7 @@ def measure(
     """sphkit's metric on particles from elsewhere (``outputs``: the fluid's ``x, y, u, v, m,
     rho, p`` at times ``t``, in order): the row it records at the last output, its summary
     over the rows of all of them, and the scene's set-up it was evaluated on."""
-    from sphkit.scene import StateView
+    from sphkit.contract.scene import StateView
     from sphkit.study import instantiate
 
     setup = instantiate(registry, "scene", dict(scene_spec)).build()

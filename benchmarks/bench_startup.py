@@ -73,10 +73,10 @@ def main() -> None:
         )
         print(f"| warm, one case (`--only standard`, no worker pool) | {time.perf_counter() - t:.2f} | - |")
         import_t = subprocess.run(
-            [sys.executable, "-c", "import time; t=time.perf_counter(); import sphkit, numba, sphkit.simulation; print(time.perf_counter()-t)"],
+            [sys.executable, "-c", "import time; t=time.perf_counter(); import sphkit, numba, sphkit.engine.simulation; print(time.perf_counter()-t)"],
             capture_output=True, text=True, check=True, env=env,
         ).stdout.strip()
-        print(f"\n`import sphkit.simulation` (numba included): {float(import_t):.2f} s")
+        print(f"\n`import sphkit.engine.simulation` (numba included): {float(import_t):.2f} s")
 
 
 if __name__ == "__main__":

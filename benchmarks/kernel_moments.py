@@ -27,7 +27,7 @@ import sys
 import numpy as np
 
 import sphkit
-from sphkit.kernel_eval import CompiledKernel
+from sphkit.numerics.kernel_eval import CompiledKernel
 from sphkit.testing import kernels as m
 
 

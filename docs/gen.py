@@ -47,7 +47,7 @@ CATALOGUE_PROVIDERS = ("sphkit", "sphkit-extras")
 @contextmanager
 def _docs_registry() -> Iterator[Any]:
     """sphkit's built-ins and sphkit-extras (from this repository, installed or not)."""
-    from sphkit.registry import build_registry
+    from sphkit.contract.registry import build_registry
     from sphkit.testing.plugins import discoverable
 
     with discoverable(EXTRAS):
@@ -111,8 +111,8 @@ def _declarations(cls: type) -> list[str]:
 
 def catalogue_page() -> str:
     """The component catalogue, generated from the registry."""
-    from sphkit.components import CATEGORIES
-    from sphkit.registry import params_schema
+    from sphkit.contract.components import CATEGORIES
+    from sphkit.contract.registry import params_schema
     from sphkit.study.diagnostics import show
     from sphkit.testing.conformance import checked_categories
 
@@ -277,7 +277,7 @@ def _plain(value: Any) -> Any:
 def cli_page() -> str:
     """Every ``sphkit`` command and its options, from :data:`sphkit.cli.COMMANDS`."""
     from sphkit.cli import COMMANDS, GROUPS, build_parser
-    from sphkit.errors import ExitCode
+    from sphkit.contract.errors import ExitCode
 
     parser = build_parser()
     codes = ", ".join(f"`{int(code)}` {code.name.lower().replace('_', ' ')}" for code in ExitCode)

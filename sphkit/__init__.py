@@ -5,7 +5,7 @@ The stable public API is re-exported here; everything else is internal.
 
 from __future__ import annotations
 
-from sphkit.components import (
+from sphkit.contract.components import (
     CATEGORIES,
     Component,
     EquationOfState,
@@ -13,7 +13,7 @@ from sphkit.components import (
     NoParams,
     ParamsModel,
 )
-from sphkit.errors import (
+from sphkit.contract.errors import (
     ConfigError,
     DuplicateComponentError,
     ExitCode,
@@ -23,8 +23,8 @@ from sphkit.errors import (
     SphkitError,
     UnknownComponentError,
 )
-from sphkit.hookspecs import hookimpl
-from sphkit.registry import Registry, build_registry
+from sphkit.contract.hookspecs import hookimpl
+from sphkit.contract.registry import Registry, build_registry
 
 __version__ = "0.1.0"
 
@@ -32,23 +32,23 @@ __version__ = "0.1.0"
 #: guide documents them); everything else is internal and may move.
 PUBLIC_MODULES: tuple[str, ...] = (
     "sphkit",
-    "sphkit.components",
-    "sphkit.context",
-    "sphkit.errors",
-    "sphkit.integrate",
-    "sphkit.jit",
-    "sphkit.pairloop",
-    "sphkit.scene",
+    "sphkit.contract.components",
+    "sphkit.contract.context",
+    "sphkit.contract.errors",
+    "sphkit.contract.integrate",
+    "sphkit.contract.jit",
+    "sphkit.numerics.pairloop",
+    "sphkit.contract.scene",
     "sphkit.run.executors",
     "sphkit.testing",
 )
 
-#: The Python API for notebooks (:mod:`sphkit.api`), imported on first use so that
+#: The Python API for notebooks (:mod:`sphkit.results.api`), imported on first use so that
 #: ``import sphkit`` stays fast.
 _API = ("CaseResults", "Snapshot", "StudyResults", "load_study", "open_results", "run_case", "run_study")
 
 
-#: The component instances of one variant (:class:`sphkit.assembly.SchemeParts`), for plugin
+#: The component instances of one variant (:class:`sphkit.engine.assembly.SchemeParts`), for plugin
 #: tests that assemble a scheme (``RateProbe(SchemeParts(...), ...)``); imported on first use
 #: too (the assembly pulls in the compiled stages).
 _ENGINE = ("SchemeParts",)
@@ -56,11 +56,11 @@ _ENGINE = ("SchemeParts",)
 
 def __getattr__(name: str) -> object:
     if name in _API:
-        from sphkit import api
+        from sphkit.results import api
 
         return getattr(api, name)
     if name in _ENGINE:
-        from sphkit import assembly
+        from sphkit.engine import assembly
 
         return getattr(assembly, name)
     raise AttributeError(f"module 'sphkit' has no attribute {name!r}")

@@ -11,8 +11,8 @@ that table. To add ``sphkit study run``::
         ...
         return ExitCode.OK
 
-Only this module prints and exits: a :class:`~sphkit.errors.SphkitError` becomes
-its message on stderr and its exit code (a :class:`~sphkit.errors.ConfigError`
+Only this module prints and exits: a :class:`~sphkit.contract.errors.SphkitError` becomes
+its message on stderr and its exit code (a :class:`~sphkit.contract.errors.ConfigError`
 one block per problem); anything else is reported as an internal error, with
 the traceback when ``SPHKIT_DEBUG=1``.
 """
@@ -35,11 +35,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from sphkit import __version__
-from sphkit.components import CATEGORIES, Component
-from sphkit.errors import ConfigError, ExitCode, Problem, RegistryError, SphkitError, Terminated, printable
-from sphkit.output import OutputError
-from sphkit.registry import Entry, Registry, build_registry, import_plugin_modules, params_schema
-from sphkit.report import write_report
+from sphkit.contract.components import CATEGORIES, Component
+from sphkit.contract.errors import ConfigError, ExitCode, Problem, RegistryError, SphkitError, Terminated, printable
+from sphkit.contract.output import OutputError
+from sphkit.contract.registry import Entry, Registry, build_registry, import_plugin_modules, params_schema
+from sphkit.results.report import write_report
 from sphkit.run.progress import StudyProgress
 from sphkit.run.root import is_study_root
 from sphkit.study import Study, instantiate, load_study

@@ -2,7 +2,7 @@
 # standard, corrected and standard-corrected methods (and the paper study's two added variants)
 # across resolutions, the error |ab_error_extent| (|ab - 1|) at t = 8 ms against the wall time of
 # each case, the Pareto front and, in the report, the cheapest variant that reaches |ab - 1| below
-# 1 %, 0.5 % and 0.1 % (sphkit.pareto).
+# 1 %, 0.5 % and 0.1 % (sphkit.results.pareto).
 #
 #   sphkit study run studies/elliptical_drop_cost.yaml
 #

@@ -1,11 +1,11 @@
 import os
 
 # The suite runs two processes on two cores (pytest -n 2), each with short runs side by
-# side: sleeping OpenMP workers suit that best (see sphkit.jit.WAIT_POLICY). Set before
+# side: sleeping OpenMP workers suit that best (see sphkit.contract.jit.WAIT_POLICY). Set before
 # numba starts its threads; subprocesses the tests start inherit it.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 # Every simulation and rate probe of the suite runs its loops on one thread (a case below
-# sphkit.jit.PARALLEL_FROM_PAIRS listed pairs does so anyway), so the suite compiles the
+# sphkit.contract.jit.PARALLEL_FROM_PAIRS listed pairs does so anyway), so the suite compiles the
 # serial version of each loop and not also the parallel one: numba's compilation is most
 # of the suite's time, and a parallel loop takes about twice a serial one's. The parallel
 # versions are checked against the serial ones where a test asks for them explicitly

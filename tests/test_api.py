@@ -13,7 +13,7 @@ import pytest
 from tiny_study import one_thread, summary_rows, write_study  # noqa: F401 - one_thread is a fixture
 
 import sphkit
-from sphkit.output import write_csv
+from sphkit.contract.output import write_csv
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -140,6 +140,6 @@ def test_run_case_runs_one_case_again(ran):
 
 
 def test_import_sphkit_stays_light():
-    code = "import sys, sphkit; print('sphkit.api' in sys.modules, 'numba' in sys.modules); sphkit.open_results; print('sphkit.api' in sys.modules)"
+    code = "import sys, sphkit; print('sphkit.results.api' in sys.modules, 'numba' in sys.modules); sphkit.open_results; print('sphkit.results.api' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "False", "True"]

@@ -13,7 +13,7 @@ from scipy.interpolate import CubicSpline
 from tiny_study import one_thread  # noqa: F401 - a fixture
 
 import sphkit
-from sphkit.scene import StateView
+from sphkit.contract.scene import StateView
 from sphkit_builtins.cavity import (
     GHIA_REYNOLDS,
     GHIA_U_CSV,

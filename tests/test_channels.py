@@ -10,7 +10,7 @@ import pytest
 from pydantic import ValidationError
 
 from sphkit import ConfigError
-from sphkit.scene import StateView
+from sphkit.contract.scene import StateView
 from sphkit_builtins.channels import (
     ChannelProfile,
     Couette,

@@ -7,7 +7,7 @@ import pytest
 
 import sphkit
 from sphkit.run.case import build_simulation
-from sphkit.simulation import Checkpointing
+from sphkit.engine.simulation import Checkpointing
 from sphkit.study import load_study_text
 
 DROP = """
@@ -94,7 +94,7 @@ def test_study_run_resume_continues_a_killed_case_from_its_checkpoint(tmp_path):
     import sys
     import time
 
-    from sphkit.output import read_vtu
+    from sphkit.contract.output import read_vtu
 
     text = TANK.replace(
         "run: {t_end: 0.05, output_times: [0.05], series_interval: 0.01}",

@@ -12,8 +12,8 @@ import pytest
 from pydantic import ConfigDict, Field
 
 from sphkit import CATEGORIES, EquationOfState, Kernel, ParamsModel, build_registry
-from sphkit.components import Integrator, KernelCorrection, PairViscosity
-from sphkit.integrate import Splitting, SplittingStepper
+from sphkit.contract.components import Integrator, KernelCorrection, PairViscosity
+from sphkit.contract.integrate import Splitting, SplittingStepper
 from sphkit.testing.conformance import (
     Report,
     assert_conforms,

@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from sphkit import build_registry
-from sphkit.assembly import SchemeParts, assemble
-from sphkit.components import DensityTerm, Equations, Fields, Formulation, PairViscosity, Physics
-from sphkit.errors import ConfigError
-from sphkit.jit import njit
+from sphkit.engine.assembly import SchemeParts, assemble
+from sphkit.contract.components import DensityTerm, Equations, Fields, Formulation, PairViscosity, Physics
+from sphkit.contract.errors import ConfigError
+from sphkit.contract.jit import njit
 from sphkit.testing.conformance import Report, check
 from sphkit.testing.probe import RateProbe
 
@@ -215,7 +215,7 @@ def test_the_scheme_terms_check_fails_a_framework_that_drops_the_viscosity(regis
     a framework that no longer adds the pair viscosity to dv/dt fails it."""
     import dataclasses
 
-    from sphkit import assembly
+    from sphkit.engine import assembly
     from sphkit.testing.conformance import physics
 
     real = assembly._scheme_terms
@@ -395,4 +395,4 @@ def test_a_formulation_that_returns_a_loop_is_refused_at_assembly(registry):
         assemble(parts, 2, 1000.0)
     message = str(info.value)
     assert "test_legacy_loop" in message and "compile(ctx) returned function" in message
-    assert "sphkit.components.Physics" in message
+    assert "sphkit.contract.components.Physics" in message

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from test_report import T, _case
 
-from sphkit.convergence import (
+from sphkit.results.convergence import (
     case_spacing,
     fitted_order,
     levels,
@@ -28,9 +28,9 @@ from sphkit.convergence import (
     series_difference,
     verdict,
 )
-from sphkit.errors import SphkitError
-from sphkit.output import read_json, write_csv, write_json
-from sphkit.report import write_report
+from sphkit.contract.errors import SphkitError
+from sphkit.contract.output import read_json, write_csv, write_json
+from sphkit.results.report import write_report
 from sphkit.run.casedir import CaseResult
 
 DX = [0.1, 0.05, 0.025, 0.0125]
@@ -426,7 +426,7 @@ def test_with_refinement_ratios_that_differ_the_order_uses_the_ratio_of_the_fine
 def test_an_error_that_falls_to_a_floor_stalls_and_the_differences_self_converge():
     """e = 0.0032 + 0.001 dx falls at every refinement, with a fitted order near 0: a floor,
     not convergence; its differences between resolutions fall at order 1."""
-    from sphkit.convergence import STALLED_ORDER, verdict
+    from sphkit.results.convergence import STALLED_ORDER, verdict
 
     dx = [0.05, 0.025, 0.0125, 0.00625]
     floor = [0.0032 + 0.001 * h for h in dx]

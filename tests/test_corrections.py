@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sphkit.assembly import SchemeParts
+from sphkit.engine.assembly import SchemeParts
 from sphkit.testing import RateProbe
 from sphkit.testing.strategies import clouds
 
@@ -125,7 +125,7 @@ def test_xsph_smooths_velocity_and_keeps_momentum(registry, cloud, seed):
 def test_uncorrected_chain_is_the_plain_kernel(registry, dim):
     rng = np.random.default_rng(dim)
     x = rng.random((40, dim))
-    from sphkit.kernel_eval import CompiledKernel
+    from sphkit.numerics.kernel_eval import CompiledKernel
     from sphkit.testing.strategies import Cloud
 
     cloud = Cloud(x, np.full(40, 1.0), np.full(40, 1000.0), 0.3, "custom")

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from sphkit.cli import COMMANDS, main
-from sphkit.components import CATEGORIES
+from sphkit.contract.components import CATEGORIES
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -35,8 +35,8 @@ def gen():
 
 
 def hookspecs() -> dict[str, str]:
-    """Every hook of sphkit/hookspecs.py and its signature as written there."""
-    tree = ast.parse((ROOT / "sphkit" / "hookspecs.py").read_text())
+    """Every hook of sphkit/contract/hookspecs.py and its signature as written there."""
+    tree = ast.parse((ROOT / "sphkit" / "contract" / "hookspecs.py").read_text())
     out = {}
     for node in tree.body:
         if isinstance(node, ast.FunctionDef) and any(
@@ -86,7 +86,7 @@ def test_the_kit_declarations_and_skeletons_are_documented():
 
 
 def test_the_catalogue_lists_every_component_and_parameter(gen):
-    from sphkit.registry import params_schema
+    from sphkit.contract.registry import params_schema
     from sphkit.testing.plugins import discoverable
 
     page = gen.catalogue_page()

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import sphkit
-from sphkit.scene import SceneSetup, StateView
-from sphkit.simulation import Watchdog, noise_watch
+from sphkit.contract.scene import SceneSetup, StateView
+from sphkit.engine.simulation import Watchdog, noise_watch
 from sphkit_builtins.metrics import affine_map, smoothed_velocity
 
 

@@ -25,7 +25,7 @@ from pydantic import ValidationError
 
 import sphkit
 from sphkit import ConfigError, EquationOfState
-from sphkit.jit import njit
+from sphkit.contract.jit import njit
 from sphkit_builtins.eos import Linear, Tait
 
 #: Densities relative to rho0 over which the EOS properties are checked.

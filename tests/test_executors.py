@@ -12,7 +12,7 @@ from tiny_study import assert_same_rows, one_thread, summary_rows, write_study  
 import sphkit
 from sphkit.cli import main
 from sphkit.run.executors import InProcessSession, ProcessPoolSession, threads_per_case
-from sphkit.output import read_vtu
+from sphkit.contract.output import read_vtu
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

@@ -21,7 +21,7 @@ import pytest
 import yaml
 
 from sphkit.cli import main
-from sphkit.registry import PluginLoadWarning, build_registry
+from sphkit.contract.registry import PluginLoadWarning, build_registry
 from sphkit.study import dump_yaml, merge_scheme, read_yaml
 from sphkit.testing.conformance import assert_conforms, check, conformance_entries
 from sphkit.testing.plugins import discoverable, write_dist_info

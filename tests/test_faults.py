@@ -19,7 +19,7 @@ import pytest
 from tiny_study import one_thread, summary_rows, tiny_study  # noqa: F401 - one_thread is a fixture
 
 from sphkit.cli import main
-from sphkit.errors import ExitCode
+from sphkit.contract.errors import ExitCode
 from sphkit.run.root import study_root
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -60,7 +60,7 @@ def test_unbounded_intervals_and_step_counts_are_refused_at_once(tmp_path, capsy
 
 
 def test_the_next_output_time_advances_whatever_the_interval():
-    from sphkit.simulation import next_multiple
+    from sphkit.engine.simulation import next_multiple
 
     for t, step in [(1.0, 1e-300), (1e6, 1e-12), (0.3, 0.1), (0.0, 0.25), (2.5e-4, 2.5e-5)]:
         nxt = next_multiple(t, step)
@@ -96,7 +96,7 @@ def test_huge_or_endless_study_files_are_refused_within_seconds(tmp_path, capsys
 
 
 def test_too_many_nodes_too_deep_or_too_many_cases_are_refused_while_read(registry, monkeypatch):
-    from sphkit.errors import ConfigError
+    from sphkit.contract.errors import ConfigError
     from sphkit.study import load_study_text
 
     with pytest.raises(ConfigError, match="more than 50,000 nodes"):
@@ -115,7 +115,7 @@ def test_a_sweep_is_bounded_by_the_memory_validation_needs_not_by_a_fixed_count(
     import sphkit.study.load
     import sphkit.study.sweep
     import sphkit.study.variants
-    from sphkit.errors import ConfigError
+    from sphkit.contract.errors import ConfigError
     from sphkit.study import load_study_text
 
     text = tiny_study(sweep="[" + ", ".join(str(0.1 + i * 1e-4) for i in range(80)) + "]")
@@ -573,7 +573,7 @@ def test_a_changed_study_names_its_changed_cases_and_keeps_their_results_unless_
     ],
 )
 def test_booleans_are_not_numbers_names_fit_a_directory_and_bodies_have_neighbours(registry, old, new, where, words):
-    from sphkit.errors import ConfigError
+    from sphkit.contract.errors import ConfigError
     from sphkit.study import load_study_text
 
     text = tiny_study(**TINY)
@@ -605,9 +605,9 @@ def test_validate_refuses_what_run_refuses_and_prints_names_escaped(tmp_path, ca
 
 def _failing_writes(monkeypatch, number: int, fails) -> None:
     """Every atomic write of a file whose name ``fails(name)`` fails with the errno ``number``."""
-    import sphkit.output
+    import sphkit.contract.output
 
-    real = sphkit.output.tempfile.mkstemp
+    real = sphkit.contract.output.tempfile.mkstemp
 
     def mkstemp(*args, **kwargs):
         name = str(kwargs.get("prefix", ""))[1:-1]  # ".name." for the file "name"
@@ -615,7 +615,7 @@ def _failing_writes(monkeypatch, number: int, fails) -> None:
             raise OSError(number, os.strerror(number))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", mkstemp)
+    monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", mkstemp)
 
 
 def _report_file(name: str) -> bool:
@@ -675,7 +675,7 @@ def _plugin_module(folder: Path, name: str, text: str) -> None:
 def test_a_broken_plugin_is_a_warning_naming_it_and_every_other_command_works(tmp_path, monkeypatch, capsys):
     from importlib.metadata import EntryPoint
 
-    import sphkit.registry
+    import sphkit.contract.registry
 
     monkeypatch.syspath_prepend(str(tmp_path))
     _plugin_module(tmp_path, "exits_plugin", "import sys\nsys.exit('cannot find my licence file')\n")
@@ -702,9 +702,9 @@ def test_a_broken_plugin_is_a_warning_naming_it_and_every_other_command_works(tm
         def sphkit_register(registry):
             registry.add(Forgetful)
         """)
-    installed = sphkit.registry.entry_points(group="sphkit")
+    installed = sphkit.contract.registry.entry_points(group="sphkit")
     broken = [EntryPoint(name, name, "sphkit") for name in ("exits_plugin", "hook_plugin", "kernel_plugin")]
-    monkeypatch.setattr(sphkit.registry, "entry_points", lambda group: [*installed, *broken])
+    monkeypatch.setattr(sphkit.contract.registry, "entry_points", lambda group: [*installed, *broken])
     assert main(["plugins", "list", "--category", "kernel"]) == 0
     captured = capsys.readouterr()
     assert "cubic_spline" in captured.out and "forgetful" not in captured.out

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphkit.components import Fields
+from sphkit.contract.components import Fields
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sphkit.assembly import SchemeParts
+from sphkit.engine.assembly import SchemeParts
 from sphkit.testing import RateProbe
 from sphkit.testing.strategies import Cloud, clouds
 
@@ -227,9 +227,9 @@ def test_a_formulation_initialises_its_own_field_and_the_outputs_carry_it(tmp_pa
     view's ``fields`` and in the ParaView snapshots."""
     import sphkit_builtins.formulations as forms
 
-    from sphkit.components import FieldSpec
-    from sphkit.output import read_vtu
-    from sphkit.registry import build_registry
+    from sphkit.contract.components import FieldSpec
+    from sphkit.contract.output import read_vtu
+    from sphkit.contract.registry import build_registry
     from sphkit.run.case import _write_snapshots, build_simulation
     from sphkit.study import load_study_text
 

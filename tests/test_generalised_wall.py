@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphkit.assembly import SchemeParts
-from sphkit.errors import ConfigError
-from sphkit.registry import build_registry
-from sphkit.scene import SceneSetup, Walls
-from sphkit.simulation import Simulation
-from sphkit.timestep import TimestepControl
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.errors import ConfigError
+from sphkit.contract.registry import build_registry
+from sphkit.contract.scene import SceneSetup, Walls
+from sphkit.engine.simulation import Simulation
+from sphkit.numerics.timestep import TimestepControl
 
 REG = build_registry()
 DX = 0.1

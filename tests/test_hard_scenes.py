@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from sphkit.cli import main
-from sphkit.errors import ConfigError
+from sphkit.contract.errors import ConfigError
 from sphkit.run.case import build_simulation
-from sphkit.scene import StateView
+from sphkit.contract.scene import StateView
 from sphkit.study import load_study_text
 from sphkit_builtins.tanks import MARTIN_MOYCE_CSV, DamBreak, HydrostaticMetric, HydrostaticTank, SurgeFront, read_front_data
 

@@ -19,8 +19,8 @@ from tiny_study import one_thread, tiny_study  # noqa: F401 - one_thread is a fi
 import sphkit
 from sphkit import ConfigError, SphkitError, hookimpl
 from sphkit.cli import main
-from sphkit.components import EquationOfState, Kernel
-from sphkit.errors import ExitCode
+from sphkit.contract.components import EquationOfState, Kernel
+from sphkit.contract.errors import ExitCode
 from sphkit.study import dump_yaml, load_study_text
 from sphkit.study.yamlio import parse_yaml
 
@@ -192,18 +192,18 @@ def test_an_output_root_that_is_a_file_names_the_path(tmp_path, capsys):
 
 
 def test_a_full_disk_names_the_file_and_leaves_no_status(tmp_path, registry, monkeypatch, capsys):
-    import sphkit.output
+    import sphkit.contract.output
 
     path = tmp_path / "s.yaml"
     path.write_text(tiny_study(sweep=None, t_end=1.0e-4))
-    real = sphkit.output.tempfile.mkstemp
+    real = sphkit.contract.output.tempfile.mkstemp
 
     def mkstemp(*args, **kwargs):
         if str(kwargs.get("prefix", "")).startswith(".particles_"):
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", mkstemp)
+    monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", mkstemp)
     code = main(["study", "run", str(path), "-o", str(tmp_path / "out"), "--workers", "1", "--no-report", "--only", "standard"])
     assert code == ExitCode.CASES_FAILED
     import json
@@ -214,7 +214,7 @@ def test_a_full_disk_names_the_file_and_leaves_no_status(tmp_path, registry, mon
     assert "the study stopped: cannot write" in err and "snapshots/particles_0000.vtu" in err
     assert "No space left on device" in err and "Traceback" not in err
     assert not (tmp_path / "out" / "standard" / "status.json").exists()
-    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", real)
+    monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", real)
     assert main(["study", "run", str(path), "-o", str(tmp_path / "out"), "--workers", "1", "--no-report", "--only", "standard"]) == 0
     assert json.loads((tmp_path / "out" / "standard" / "status.json").read_text())["status"] == "completed"
 
@@ -226,7 +226,7 @@ def test_a_full_disk_names_the_file_and_leaves_no_status(tmp_path, registry, mon
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", full)
+    monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", full)
     code = main(["study", "run", str(path), "-o", str(tmp_path / "out2"), "--workers", "1", "--no-report", "--only", "standard"])
     assert code == ExitCode.CASES_FAILED
     captured = capsys.readouterr()
@@ -234,7 +234,7 @@ def test_a_full_disk_names_the_file_and_leaves_no_status(tmp_path, registry, mon
     assert "No space left" in captured.err and "Traceback" not in captured.err
     assert "the summary cannot be written" in captured.out and "run the study again to resume" in captured.out
     assert not (tmp_path / "out2" / "standard" / "status.json").exists()
-    monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", real)
+    monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", real)
     assert main(["study", "run", str(path), "-o", str(tmp_path / "out2"), "--workers", "1", "--no-report", "--only", "standard"]) == 0
     assert json.loads((tmp_path / "out2" / "standard" / "status.json").read_text())["status"] == "completed"
 
@@ -485,11 +485,11 @@ def test_a_run_interrupted_at_any_write_is_completed_by_the_next_run(interrupted
     """A full disk or a second Ctrl-C at the k-th file write of a study, for any k: the run ends
     with a user-facing exit code (never 3, never a traceback), nothing half-written counts as
     done, and the next run completes the study with the very numbers of an uninterrupted one."""
-    import sphkit.output
+    import sphkit.contract.output
     from tiny_study import summary_rows
 
     path, clean = interrupted_setup
-    real = sphkit.output.tempfile.mkstemp
+    real = sphkit.contract.output.tempfile.mkstemp
     seen: Counter[str] = Counter()
 
     @settings(max_examples=int(os.environ.get("SPHKIT_INTERRUPTIONS", "10")), deadline=None, suppress_health_check=list(HealthCheck), database=None)
@@ -506,11 +506,11 @@ def test_a_run_interrupted_at_any_write_is_completed_by_the_next_run(interrupted
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
             return real(*args, **kwargs)
 
-        monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", mkstemp)
+        monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", mkstemp)
         try:
             code = main(["study", "run", str(path), "-o", str(out), "--workers", "1", "--no-report", "--no-progress"])
         finally:
-            monkeypatch.setattr(sphkit.output.tempfile, "mkstemp", real)
+            monkeypatch.setattr(sphkit.contract.output.tempfile, "mkstemp", real)
         captured = capsys.readouterr()
         assert code in (ExitCode.OK, ExitCode.CASES_FAILED, ExitCode.USAGE_ERROR, ExitCode.INTERRUPTED), captured.err
         assert "Traceback" not in captured.err and "internal error" not in captured.err

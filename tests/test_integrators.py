@@ -21,7 +21,7 @@ def test_integrator_reaches_its_order(registry, name):
 
 @pytest.mark.parametrize("name", INTEGRATORS)
 def test_evaluations_per_step_as_declared(registry, name):
-    from sphkit.integrate import System
+    from sphkit.contract.integrate import System
     import numpy as np
 
     integrator = registry.create("integrator", name)

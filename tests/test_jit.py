@@ -6,13 +6,13 @@ import subprocess
 import sys
 import time
 
-from sphkit.jit import LockedCacheFile
+from sphkit.contract.jit import LockedCacheFile
 
 CODE = r"""
 import numpy as np
 import sphkit
-from sphkit.kernel_eval import CompiledKernel
-from sphkit.jit import njit_parallel, prange
+from sphkit.numerics.kernel_eval import CompiledKernel
+from sphkit.contract.jit import njit_parallel, prange
 k = CompiledKernel.build(sphkit.build_registry().create("kernel", "wendland_c2"), 2)
 value = k.value
 def make(scale):
@@ -23,7 +23,7 @@ def make(scale):
 loop = make(2.0)
 from numba.core import types
 sig = (types.float64[::1], types.float64[::1])
-# both compilations of the loop: the parallel one and its serial copy (sphkit.jit.ThreadedLoop)
+# both compilations of the loop: the parallel one and its serial copy (sphkit.contract.jit.ThreadedLoop)
 print(" ".join(str(d._cache._index_key(sig, d.targetctx.codegen())[2][0]) for d in (loop.parallel, loop.serial)))
 """
 
@@ -62,7 +62,7 @@ def test_cache_key_changes_with_a_module_constant_the_code_froze(tmp_path):
     script.write_text(CONSTANT_CODE.format(folder=str(tmp_path)))
     keys = []
     for value in ("1.0", "2.0"):
-        module.write_text(f"from sphkit.jit import njit\nSCALE = {value}\n\n@njit\ndef d(x):\n    return SCALE * x\n")
+        module.write_text(f"from sphkit.contract.jit import njit\nSCALE = {value}\n\n@njit\ndef d(x):\n    return SCALE * x\n")
         keys.append(_key(script, "1"))
     assert keys[0] != keys[1]
 
@@ -71,7 +71,7 @@ def test_cache_key_changes_with_a_module_constant_the_code_froze(tmp_path):
 
 WRITER = r"""
 import os, sys, time
-from sphkit.jit import LockedCacheFile
+from sphkit.contract.jit import LockedCacheFile
 f = LockedCacheFile(cache_path=sys.argv[1], filename_base="loop", source_stamp=("stamp", 1))
 open(os.path.join(sys.argv[1], "ready-" + sys.argv[2]), "w").close()
 while not os.path.exists(os.path.join(sys.argv[1], "go")):

@@ -11,11 +11,11 @@ import sys
 import textwrap
 from pathlib import Path
 
-from sphkit.jit import LockedCacheFile
+from sphkit.contract.jit import LockedCacheFile
 
 PLUGIN = textwrap.dedent(
     """
-    from sphkit.jit import njit
+    from sphkit.contract.jit import njit
 
 
     @njit
@@ -35,10 +35,10 @@ PLUGIN = textwrap.dedent(
 BY_PATH = textwrap.dedent(
     """
     import importlib.util, os, sys
-    import sphkit.jit
+    import sphkit.contract.jit
     folder, how = sys.argv[1], sys.argv[2]
     if len(sys.argv) > 3:
-        sphkit.jit._importable_by_name = lambda func: True  # cache it anyway
+        sphkit.contract.jit._importable_by_name = lambda func: True  # cache it anyway
     spec = importlib.util.spec_from_file_location("b_sign", os.path.join(folder, "plugin_file.py"))
     module = importlib.util.module_from_spec(spec)
     if how == "register":
@@ -137,7 +137,7 @@ def _dispatchers(obj, found=None, seen=None):
     """The numba dispatchers reachable from ``obj`` through closures, ThreadedLoops and tuples."""
     from numba.core.registry import CPUDispatcher
 
-    from sphkit.jit import ThreadedLoop
+    from sphkit.contract.jit import ThreadedLoop
 
     found = {} if found is None else found
     seen = set() if seen is None else seen
@@ -177,9 +177,9 @@ def test_every_compiled_loop_of_the_built_in_schemes_has_a_disk_cache():
     throughput regression). Every dispatcher of every stage of these schemes is cached."""
     import pytest
 
-    from sphkit.assembly import SchemeParts, assemble
-    from sphkit.jit import StableCache
-    from sphkit.registry import build_registry
+    from sphkit.engine.assembly import SchemeParts, assemble
+    from sphkit.contract.jit import StableCache
+    from sphkit.contract.registry import build_registry
 
     if os.environ.get("SPHKIT_NO_JIT_CACHE", "") in ("1", "true", "yes"):
         pytest.skip("the disk cache is switched off (SPHKIT_NO_JIT_CACHE)")

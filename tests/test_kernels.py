@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 import sphkit
 from sphkit import Kernel
-from sphkit.kernel_eval import CompiledKernel
+from sphkit.numerics.kernel_eval import CompiledKernel
 from sphkit.testing.kernels import (
     DWDQ_STEP,
     DWDQ_TOL,

@@ -17,29 +17,29 @@ PACKAGE = ROOT / "sphkit"
 
 #: Layers from the bottom up, each with the modules in it (``*`` matches any part of a name).
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    # what plugins implement and every module leans on; file formats and the JIT switch are leaves
-    ("contracts", ("sphkit", "sphkit.errors", "sphkit.hookspecs", "sphkit.registry", "sphkit.components",
-                   "sphkit.jit", "sphkit.cores", "sphkit.integrate", "sphkit.output")),
-    # compiled building blocks
-    ("numerics", ("sphkit.neighbours", "sphkit.geometry", "sphkit.kernel_eval", "sphkit.chain", "sphkit.state",
-                  "sphkit.timestep", "sphkit.terms", "sphkit.context", "sphkit.pairloop")),
-    # a scheme becomes a time loop
-    ("engine", ("sphkit.assembly", "sphkit.formloop", "sphkit.stages", "sphkit.stageorder", "sphkit.energy", "sphkit.simulation", "sphkit.scene")),
+    # what plugins implement and every module leans on (sphkit/contract/), and the public
+    # paths plugins import it by (sphkit.components is sphkit.contract.components)
+    ("contracts", ("sphkit", "sphkit.contract", "sphkit.contract.*",
+                   "sphkit.components", "sphkit.context", "sphkit.errors", "sphkit.integrate", "sphkit.jit", "sphkit.scene")),
+    # compiled building blocks (sphkit/numerics/)
+    ("numerics", ("sphkit.numerics", "sphkit.numerics.*", "sphkit.pairloop")),
+    # a scheme becomes a time loop (sphkit/engine/)
+    ("engine", ("sphkit.engine", "sphkit.engine.*")),
     # study files: schema, variants, sweeps, cases, checks
     ("study", ("sphkit.study", "sphkit.study.*")),
     # running studies: case directories, executors, the scheduler
     ("run", ("sphkit.run", "sphkit.run.*")),
-    # reading what was run; the kit plugin authors test with
-    ("results", ("sphkit.verdicts", "sphkit.pareto", "sphkit.convergence", "sphkit.report", "sphkit.api", "sphkit.testing", "sphkit.testing.*", "sphkit.scaffold")),
+    # reading what was run (sphkit/results/); the kit plugin authors test with; the scaffold
+    ("results", ("sphkit.results", "sphkit.results.*", "sphkit.testing", "sphkit.testing.*", "sphkit.scaffold")),
     ("cli", ("sphkit.cli",)),
 ]
 
 #: Imports that point upwards on purpose, with the reason.
 EXCEPTIONS = {
     # `sphkit.run_study` and friends: the public façade imports the Python API on first use
-    ("sphkit", "sphkit.api"),
+    ("sphkit", "sphkit.results.api"),
     # `sphkit.SchemeParts`: the public name of the parts a plugin's tests assemble, imported on first use
-    ("sphkit", "sphkit.assembly"),
+    ("sphkit", "sphkit.engine.assembly"),
 }
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import sphkit
-from sphkit.scene import SceneSetup, StateView
+from sphkit.contract.scene import SceneSetup, StateView
 
 
 def _uniform_ellipse(a: float, b: float, angle: float, n: int, seed: int) -> np.ndarray:

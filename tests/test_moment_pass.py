@@ -1,4 +1,4 @@
-"""The fused pre-pass of moment corrections (sphkit.chain.make_moment_pass) gives the
+"""The fused pre-pass of moment corrections (sphkit.numerics.chain.make_moment_pass) gives the
 generic chain's correction data and velocity gradient to round-off, and is chosen only
 when every kernel correction of the scheme promises the moment form."""
 
@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphkit.assembly import SchemeParts, assemble
-from sphkit.chain import MomentCorrection
-from sphkit.components import KernelCorrection
-from sphkit.stages import gradient_stage
+from sphkit.engine.assembly import SchemeParts, assemble
+from sphkit.numerics.chain import MomentCorrection
+from sphkit.contract.components import KernelCorrection
+from sphkit.engine.stages import gradient_stage
 from sphkit.testing import RateProbe
 from sphkit.testing.strategies import clouds
 

@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphkit.errors import ConfigError, NumericalError
-from sphkit.jit import PARALLEL_FROM
-from sphkit.neighbours import (
+from sphkit.contract.errors import ConfigError, NumericalError
+from sphkit.contract.jit import PARALLEL_FROM
+from sphkit.numerics.neighbours import (
     Box,
     NeighbourList,
     NeighbourSearch,
@@ -207,7 +207,7 @@ def test_cell_grid_stays_small_when_the_radius_is_tiny(dim: int) -> None:
     assert_same(nl, brute_force_neighbours(x, 1e-6))
     assert pair_set(nl) >= {(50, 51), (51, 50)}
 
-    from sphkit.neighbours import _make_grid  # the guard itself: O(n) cells
+    from sphkit.numerics.neighbours import _make_grid  # the guard itself: O(n) cells
 
     assert _make_grid(x, 1e-6, None).total <= 4 * len(x) + 1024
 

@@ -7,13 +7,13 @@ import numba
 import numpy as np
 import pytest
 
-import sphkit.jit
-from sphkit.jit import ParticleLoop, njit_particles, prange
-from sphkit.neighbours import build_neighbours
-from sphkit.pairloop import upper_half
+import sphkit.contract.jit
+from sphkit.contract.jit import ParticleLoop, njit_particles, prange
+from sphkit.numerics.neighbours import build_neighbours
+from sphkit.numerics.pairloop import upper_half
 from sphkit.run.case import build_simulation
 from sphkit.study import load_study_text
-from sphkit.timestep import _pair_signal
+from sphkit.numerics.timestep import _pair_signal
 
 DROP = """\
 study: pairloop
@@ -65,15 +65,15 @@ def test_one_and_two_threads_give_the_same_rates(registry, scheme, monkeypatch):
     _, sim = _simulation(registry, scheme)
     # the drop is smaller than a simulation's threshold for threads (and the suite raises
     # it): the parallel loops only on request, and a record that they ran
-    monkeypatch.setattr(sphkit.jit, "PARALLEL_FROM_PAIRS", 0)
+    monkeypatch.setattr(sphkit.contract.jit, "PARALLEL_FROM_PAIRS", 0)
     seen: list[int] = []
-    call = sphkit.jit.ThreadedLoop.__call__
+    call = sphkit.contract.jit.ThreadedLoop.__call__
 
     def recording(loop, *args):
         seen.append(numba.get_num_threads())
         return call(loop, *args)
 
-    monkeypatch.setattr(sphkit.jit.ThreadedLoop, "__call__", recording)
+    monkeypatch.setattr(sphkit.contract.jit.ThreadedLoop, "__call__", recording)
     rng = np.random.default_rng(1)
     dim, lay = sim.dim, sim.layout
     ov, orho = lay.offset("v"), lay.offset("rho")
@@ -119,7 +119,7 @@ def _scale(a, f):
 
 
 def test_a_particle_loop_runs_the_same_below_and_above_its_threshold(monkeypatch):
-    import sphkit.jit as jit
+    import sphkit.contract.jit as jit
 
     assert isinstance(_scale, ParticleLoop)
     a = np.arange(10.0)

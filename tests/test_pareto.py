@@ -1,4 +1,4 @@
-"""sphkit.pareto: points from summary rows, the Pareto front, the cheapest variant per
+"""sphkit.results.pareto: points from summary rows, the Pareto front, the cheapest variant per
 tolerance, the figure and the report section."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sphkit import pareto
-from sphkit.errors import SphkitError
+from sphkit.results import pareto
+from sphkit.contract.errors import SphkitError
 
 ROWS = [
     {"variant": "standard", "group": "lattice", "particles": 1257, "wall_time": 1.0, "err": 0.02},

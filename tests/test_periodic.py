@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sphkit.run.case import build_simulation
-from sphkit.scene import StateView
+from sphkit.contract.scene import StateView
 from sphkit.study import load_study_text
 from sphkit_builtins.periodic import TaylorGreen, TaylorGreenMetric, taylor_green_velocity
 

@@ -52,15 +52,15 @@ def test_the_public_names_of_the_package_import():
     for name in sphkit.__all__:
         assert getattr(sphkit, name) is not None, name
     from sphkit import SchemeParts
-    from sphkit.assembly import SchemeParts as internal
+    from sphkit.engine.assembly import SchemeParts as internal
 
     assert SchemeParts is internal
 
 
 def test_the_check_sees_a_private_import(tmp_path):
     f = tmp_path / "x.py"
-    f.write_text("from sphkit.assembly import assemble\nfrom sphkit.components import Formulation\n")
-    assert {m for m in sphkit_imports(f) if not public(m)} == {"sphkit.assembly"}
+    f.write_text("from sphkit.engine.assembly import assemble\nfrom sphkit.contract.components import Formulation\n")
+    assert {m for m in sphkit_imports(f) if not public(m)} == {"sphkit.engine.assembly"}
 
 
 def test_every_public_module_imports():
@@ -68,3 +68,24 @@ def test_every_public_module_imports():
 
     for name in sphkit.PUBLIC_MODULES:
         importlib.import_module(name)
+
+
+def test_the_flat_paths_of_earlier_versions_are_the_modules_themselves():
+    """A plugin written against ``sphkit.components`` (and the other flat paths) gets the
+    contract's module itself: the same classes, and a setting changed through one path is
+    changed for the other."""
+    import importlib
+
+    import sphkit
+
+    flat = {"components": "contract", "context": "contract", "errors": "contract", "integrate": "contract",
+            "jit": "contract", "scene": "contract", "pairloop": "numerics"}
+    for name, layer in flat.items():
+        old = importlib.import_module(f"sphkit.{name}")
+        new = importlib.import_module(f"sphkit.{layer}.{name}")
+        assert old is new, name
+        assert f"sphkit.{layer}.{name}" in sphkit.PUBLIC_MODULES, name
+    from sphkit.components import Formulation
+    from sphkit.contract.components import Formulation as Same
+
+    assert Formulation is Same

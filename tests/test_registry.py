@@ -13,8 +13,8 @@ import pytest
 
 import sphkit
 from sphkit import Kernel, ParamsModel, hookimpl
-from sphkit.errors import DuplicateComponentError, RegistryError, UnknownComponentError
-from sphkit.registry import PluginLoadWarning, build_registry
+from sphkit.contract.errors import DuplicateComponentError, RegistryError, UnknownComponentError
+from sphkit.contract.registry import PluginLoadWarning, build_registry
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -168,6 +168,6 @@ def test_the_core_imports_no_plugin_module():
                 names = [node.module]
             offenders += [f"{path.relative_to(ROOT)}: {n}" for n in names if n.split(".")[0] in ("sphkit_builtins", "plugins")]
     assert offenders == []
-    code = "import sys, sphkit, sphkit.cli, sphkit.run.scheduler, sphkit.report; print(any(m.startswith('sphkit_builtins') for m in sys.modules))"
+    code = "import sys, sphkit, sphkit.cli, sphkit.run.scheduler, sphkit.results.report; print(any(m.startswith('sphkit_builtins') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -8,11 +8,11 @@ import math
 import pytest
 
 import sphkit
-from sphkit.output import write_csv, write_json
-from sphkit.report import write_report
+from sphkit.contract.output import write_csv, write_json
+from sphkit.results.report import write_report
 from sphkit.run.casedir import collect_results
 from sphkit.study.model import ClaimRule
-from sphkit.verdicts import Spread, by_layout, decide, layout_label, rule_statement, seed_of, seed_statistics, value_at, win_fractions
+from sphkit.results.verdicts import Spread, by_layout, decide, layout_label, rule_statement, seed_of, seed_statistics, value_at, win_fractions
 
 T = 8.0e-3
 

@@ -15,7 +15,7 @@ import pytest
 from tiny_study import assert_same_rows, one_thread, summary_rows, write_study  # noqa: F401 - a fixture
 
 from sphkit.cli import main
-from sphkit.errors import ExitCode
+from sphkit.contract.errors import ExitCode
 
 SPHKIT = [sys.executable, "-m", "sphkit.cli"]
 

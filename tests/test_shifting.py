@@ -180,7 +180,7 @@ def test_a_lattice_block_keeps_its_faces_in_every_dimension(registry, dim, n):
 
 def _smallest_moment_eigenvalues(x: np.ndarray, volume: np.ndarray, h: float, registry) -> np.ndarray:
     """lambda_i of every particle, by brute force over all pairs (the indicator the shift uses)."""
-    from sphkit.kernel_eval import CompiledKernel
+    from sphkit.numerics.kernel_eval import CompiledKernel
 
     kernel = CompiledKernel.build(registry.create("kernel", "cubic_spline"), x.shape[1])
     rij = x[:, None, :] - x[None, :, :]

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphkit.assembly import SchemeParts
-from sphkit.registry import build_registry
-from sphkit.stages import Buffers
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.registry import build_registry
+from sphkit.engine.stages import Buffers
 from sphkit.testing.probe import RateProbe
 from sphkit.testing.stagecheck import stage_discrepancies
 from sphkit.testing.strategies import CloudSpec

@@ -1,5 +1,5 @@
 """The stages of a rate evaluation are ordered from what they declare they read, set, add to
-and override on walls (sphkit.stageorder), not from a fixed ladder."""
+and override on walls (sphkit.engine.stageorder), not from a fixed ladder."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import pytest
 
 from pathlib import Path
 
-from sphkit.assembly import SchemeParts, assemble
-from sphkit.errors import ConfigError
-from sphkit.registry import build_registry
-from sphkit.stageorder import dependencies, order_stages
-from sphkit.stages import Stage
+from sphkit.engine.assembly import SchemeParts, assemble
+from sphkit.contract.errors import ConfigError
+from sphkit.contract.registry import build_registry
+from sphkit.engine.stageorder import dependencies, order_stages
+from sphkit.engine.stages import Stage
 from sphkit.study import load_study
 from sphkit.study.specs import instantiate
 

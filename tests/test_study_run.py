@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from sphkit.cli import main
-from sphkit.output import read_vtu
+from sphkit.contract.output import read_vtu
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -164,7 +164,7 @@ def test_neighbour_lists_reused_with_a_skin_give_the_fresh_search_result():
 def test_the_energy_watchdog_is_set_by_the_study(tmp_path):
     """run.watchdog.energy_growth: null lets the over-large step run on (to the density band or
     a NaN), a tolerance stops it as soon as the energy grows past it."""
-    from sphkit.registry import build_registry
+    from sphkit.contract.registry import build_registry
     from sphkit.run.case import build_simulation
     from sphkit.study import load_study_text
 
@@ -185,7 +185,7 @@ def test_the_noise_watch_flags_by_default_and_stops_when_the_study_asks():
     is flagged in the summary, the case running on; with noise_stop it ends as unstable, naming
     the noise. (The factor 1.05 is passed by any rise: the wiring is what is tested here; the
     watch's arithmetic is tested in test_drop_measures.py.)"""
-    from sphkit.registry import build_registry
+    from sphkit.contract.registry import build_registry
     from sphkit.run.case import build_simulation
     from sphkit.study import load_study_text
 

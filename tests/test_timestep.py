@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from sphkit.errors import ConfigError
-from sphkit.neighbours import build_neighbours
-from sphkit.registry import build_registry
+from sphkit.contract.errors import ConfigError
+from sphkit.numerics.neighbours import build_neighbours
+from sphkit.contract.registry import build_registry
 from sphkit.run.case import build_simulation
-from sphkit.state import Layout
+from sphkit.numerics.state import Layout
 from sphkit.study import load_study_text
-from sphkit.timestep import TimestepControl
+from sphkit.numerics.timestep import TimestepControl
 
 
 def _state(n=300, seed=3):

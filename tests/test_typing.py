@@ -24,26 +24,26 @@ ROOT = Path(__file__).resolve().parent.parent
 FLAGS = ("--disallow-untyped-defs", "--disallow-incomplete-defs", "--warn-unused-ignores")
 
 CONTRACT = (
-    "sphkit/components.py",
-    "sphkit/context.py",
-    "sphkit/hookspecs.py",
-    "sphkit/registry.py",
-    "sphkit/errors.py",
-    "sphkit/jit.py",
+    "sphkit/contract/components.py",
+    "sphkit/contract/context.py",
+    "sphkit/contract/hookspecs.py",
+    "sphkit/contract/registry.py",
+    "sphkit/contract/errors.py",
+    "sphkit/contract/jit.py",
 )
 #: The numerics the compiled functions meet, and the engine modules that call them.
 NUMERICS = (
-    "sphkit/terms.py",
-    "sphkit/pairloop.py",
-    "sphkit/kernel_eval.py",
-    "sphkit/cores.py",
-    "sphkit/integrate.py",
-    "sphkit/timestep.py",
-    "sphkit/energy.py",
-    "sphkit/formloop.py",
-    "sphkit/stages.py",
-    "sphkit/stageorder.py",
-    "sphkit/assembly.py",
+    "sphkit/numerics/terms.py",
+    "sphkit/numerics/pairloop.py",
+    "sphkit/numerics/kernel_eval.py",
+    "sphkit/contract/cores.py",
+    "sphkit/contract/integrate.py",
+    "sphkit/numerics/timestep.py",
+    "sphkit/engine/energy.py",
+    "sphkit/engine/formloop.py",
+    "sphkit/engine/stages.py",
+    "sphkit/engine/stageorder.py",
+    "sphkit/engine/assembly.py",
 )
 COMPONENTS = tuple(
     p.relative_to(ROOT).as_posix()
@@ -70,7 +70,7 @@ def test_mypy_sees_a_wrong_signature(tmp_path):
     """The check can fail: a Physics whose pair body has the wrong signature is an error."""
     bad = tmp_path / "bad_formulation.py"
     bad.write_text(
-        "from sphkit.components import Physics\n\n"
+        "from sphkit.contract.components import Physics\n\n"
         "def typed_pair(P: object, i: int) -> tuple[float, ...]:  # the contract wants (P, i, j, q)\n"
         "    return (0.0,)\n\n"
         "physics = Physics(pair=typed_pair)\n"
@@ -82,7 +82,7 @@ def test_mypy_sees_a_wrong_signature(tmp_path):
 #: Components whose compiled function does not fit its Protocol, and the Protocol mypy names.
 WRONG_SIGNATURES = {
     "ShapeFunction": '''
-from sphkit.components import Kernel, ShapeFunction
+from sphkit.contract.components import Kernel, ShapeFunction
 
 
 def w(q: float, h: float) -> float:  # two arguments: the contract wants w(q)
@@ -98,8 +98,8 @@ class Bad(Kernel):
     "VectorPairTerm": '''
 import numpy as np
 
-from sphkit.components import PairViscosity, VectorPairTerm
-from sphkit.context import CompileContext
+from sphkit.contract.components import PairViscosity, VectorPairTerm
+from sphkit.contract.context import CompileContext
 
 
 class Bad(PairViscosity):
@@ -114,8 +114,8 @@ class Bad(PairViscosity):
     "StressFunction": '''
 import numpy as np
 
-from sphkit.components import StressFunction, StressViscosity
-from sphkit.context import CompileContext
+from sphkit.contract.components import StressFunction, StressViscosity
+from sphkit.contract.context import CompileContext
 
 
 class Bad(StressViscosity):

@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-from sphkit.assembly import SchemeParts
-from sphkit.errors import ConfigError
-from sphkit.registry import build_registry
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.errors import ConfigError
+from sphkit.contract.registry import build_registry
 from sphkit.study import load_study_text
 from sphkit.testing.conformance import check
 from sphkit.testing.probe import RateProbe

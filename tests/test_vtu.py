@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from tiny_study import one_thread, write_study  # noqa: F401 - one_thread is a fixture
 
-from sphkit.output import read_vtu, write_pvd, write_vtu
+from sphkit.contract.output import read_vtu, write_pvd, write_vtu
 
 meshio = pytest.importorskip("meshio")
 

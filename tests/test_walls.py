@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from sphkit.run.case import build_simulation
-from sphkit.scene import SceneSetup, Walls
-from sphkit.simulation import Simulation
+from sphkit.contract.scene import SceneSetup, Walls
+from sphkit.engine.simulation import Simulation
 from sphkit.study import load_study_text
 from sphkit_builtins.tanks import lattice_block, tank_walls
 

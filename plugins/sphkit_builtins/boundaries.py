@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import (
+from sphkit.contract.components import (
     BodyForce,
     EosState,
     Fields,
@@ -23,10 +23,10 @@ from sphkit.components import (
     PostStepFunction,
     WallStateFunction,
 )
-from sphkit.jit import njit, njit_parallel, prange
+from sphkit.contract.jit import njit, njit_parallel, prange
 
 if TYPE_CHECKING:
-    from sphkit.context import CompileContext
+    from sphkit.contract.context import CompileContext
 
 
 class DynamicBoundaryParams(ParamsModel):

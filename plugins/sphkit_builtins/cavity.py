@@ -14,8 +14,8 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
-from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, StateView, Walls
+from sphkit.contract.components import Metric, Scene
+from sphkit.contract.scene import ReportHints, SceneSetup, StateView, Walls
 from sphkit_builtins.tanks import lattice_block
 
 GHIA_REFERENCE = "Ghia, Ghia & Shin (1982), J. Comput. Phys. 48, 387, doi:10.1016/0021-9991(82)90058-4"
@@ -39,7 +39,7 @@ def read_centreline_table(path: str, coordinate: str) -> tuple[np.ndarray, dict[
     number, the velocity component ``[k]`` (in units of ``U``), in the file's order.
 
     The CSV has a header ``{coordinate},Re100,Re400,...``; lines starting with ``#``
-    are comments (the citation). Raises :class:`~sphkit.errors.ConfigError` naming the
+    are comments (the citation). Raises :class:`~sphkit.contract.errors.ConfigError` naming the
     file if it cannot be read, or if a row is not numbers or a coordinate is outside
     ``[0, 1]``. The arrays are read-only (they are cached).
     """
@@ -91,7 +91,7 @@ def ghia_profiles(re: float) -> dict[str, np.ndarray]:
     - ``y [17]``, ``u [17]``: ``u/U`` along the vertical centreline ``x = L/2``;
     - ``x [17]``, ``v [17]``: ``v/U`` along the horizontal centreline ``y = L/2``.
 
-    Raises :class:`~sphkit.errors.ConfigError` when ``re`` is not one of
+    Raises :class:`~sphkit.contract.errors.ConfigError` when ``re`` is not one of
     :data:`GHIA_REYNOLDS`.
     """
     y, u = read_centreline_table(str(GHIA_U_CSV), "y")

@@ -11,8 +11,8 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
-from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, StateView, Walls
+from sphkit.contract.components import Metric, Scene
+from sphkit.contract.scene import ReportHints, SceneSetup, StateView, Walls
 from sphkit_builtins.tanks import lattice_block
 
 MORRIS_1997 = "Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214, doi:10.1006/jcph.1997.5776"
@@ -248,7 +248,7 @@ def periodic_spacings(params: ChannelParams) -> int:
     """The channel's length in spacings: ``length / dx`` rounded, or ``0.4 n_across``
     rounded by default; at least :data:`MIN_PERIODIC_SPACINGS`.
 
-    Raises :class:`~sphkit.errors.ConfigError` for a ``length`` shorter than that.
+    Raises :class:`~sphkit.contract.errors.ConfigError` for a ``length`` shorter than that.
     """
     if params.length is None:
         return max(MIN_PERIODIC_SPACINGS, round(0.4 * params.n_across))

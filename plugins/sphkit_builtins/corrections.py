@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.chain import MomentCorrection
-from sphkit.components import (
+from sphkit.numerics.chain import MomentCorrection
+from sphkit.contract.components import (
     CorrectionAccumulate,
     CorrectionApply,
     CorrectionFinalize,
@@ -28,12 +28,12 @@ from sphkit.components import (
     VectorPairTermBoth,
     VelocityFilter,
 )
-from sphkit.jit import njit_parallel, prange
+from sphkit.contract.jit import njit_parallel, prange
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from sphkit.context import CompileContext
+    from sphkit.contract.context import CompileContext
 
 
 class KernelRenormalisation(KernelCorrection, MomentCorrection):

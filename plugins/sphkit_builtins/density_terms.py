@@ -7,12 +7,12 @@ from typing import TYPE_CHECKING
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
-from sphkit.components import DensityTerm, Fields, ScalarPairTerm
+from sphkit.contract.components import DensityTerm, Fields, ScalarPairTerm
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from sphkit.context import CompileContext
+    from sphkit.contract.context import CompileContext
 
 
 class HydrostaticDensityDiffusionParams(ParamsModel):

@@ -20,7 +20,7 @@ from sphkit import (
     Registry,
     hookimpl,
 )
-from sphkit.components import DensityFunction, EosState
+from sphkit.contract.components import DensityFunction, EosState
 
 
 def _check_reference_density(eos: str, rho0: float) -> float:

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from sphkit import Registry, hookimpl
-from sphkit.components import Integrator
-from sphkit.integrate import (
+from sphkit.contract.components import Integrator
+from sphkit.contract.integrate import (
     ButcherTable,
     RungeKuttaStepper,
     Splitting,
@@ -16,7 +16,7 @@ from sphkit.integrate import (
     copy_evolved,
     filter_correction,
 )
-from sphkit.jit import njit_particles, prange
+from sphkit.contract.jit import njit_particles, prange
 
 
 class PredictorCorrector(Integrator):
@@ -122,7 +122,7 @@ class LeapFrog(Integrator):
     predicted to ``t_{n+1}`` (``v_{n+1/2} + dt/2 a_n``), and serve both the
     closing kick and the next step's opening kick. Second order, also for the
     velocity-dependent continuity and viscous terms (see
-    :class:`sphkit.integrate.SplittingStepper`).
+    :class:`sphkit.contract.integrate.SplittingStepper`).
     """
 
     name = "leapfrog"

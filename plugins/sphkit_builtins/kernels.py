@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from sphkit import Kernel, Registry, hookimpl
-from sphkit.components import ShapeFunction
+from sphkit.contract.components import ShapeFunction
 
 # -- cubic spline (M4) ----------------------------------------------------------
 

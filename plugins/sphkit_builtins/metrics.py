@@ -11,11 +11,11 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Metric
-from sphkit.jit import njit
+from sphkit.contract.components import Metric
+from sphkit.contract.jit import njit
 
 if TYPE_CHECKING:
-    from sphkit.scene import SceneSetup, StateView
+    from sphkit.contract.scene import SceneSetup, StateView
 
 
 def _semi_axes_extent(x: np.ndarray) -> tuple[float, float]:

@@ -9,8 +9,8 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, StateView
+from sphkit.contract.components import Metric, Scene
+from sphkit.contract.scene import ReportHints, SceneSetup, StateView
 
 
 class TaylorGreenParams(ParamsModel):

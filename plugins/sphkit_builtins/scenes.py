@@ -10,8 +10,8 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Scene
-from sphkit.scene import ReportHints, SceneSetup
+from sphkit.contract.components import Scene
+from sphkit.contract.scene import ReportHints, SceneSetup
 
 
 class RandomLayout(ParamsModel):
@@ -178,7 +178,7 @@ def _random_disk(R: float, n: int, seed: int, min_sep: float) -> np.ndarray:
     while count < n:
         attempts += 1
         if attempts > max_attempts:
-            from sphkit.errors import ConfigError, Problem
+            from sphkit.contract.errors import ConfigError, Problem
 
             raise ConfigError(
                 [

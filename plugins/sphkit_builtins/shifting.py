@@ -12,13 +12,13 @@ from typing import TYPE_CHECKING
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Fields, FieldSpec, StateCorrection, StateFunction
-from sphkit.jit import njit, njit_parallel, prange
+from sphkit.contract.components import Fields, FieldSpec, StateCorrection, StateFunction
+from sphkit.contract.jit import njit, njit_parallel, prange
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from sphkit.context import CompileContext
+    from sphkit.contract.context import CompileContext
 
 
 class ParticleShiftingParams(ParamsModel):

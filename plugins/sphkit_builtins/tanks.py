@@ -11,8 +11,8 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ConfigError, ParamsModel, Problem, Registry, hookimpl
-from sphkit.components import Metric, Scene
-from sphkit.scene import ReportHints, SceneSetup, StateView, Walls
+from sphkit.contract.components import Metric, Scene
+from sphkit.contract.scene import ReportHints, SceneSetup, StateView, Walls
 
 
 def lattice_block(x0: float, y0: float, width: float, height: float, dx: float) -> np.ndarray:
@@ -203,7 +203,7 @@ MARTIN_MOYCE_CSV = Path(__file__).with_name("data") / "martin_moyce_1952_n2_2.cs
 def read_front_data(path: str) -> tuple[np.ndarray, np.ndarray]:
     """``(T, Z)`` from a CSV with a ``T,Z`` header; lines starting with ``#`` are comments.
 
-    Raises :class:`~sphkit.errors.ConfigError` naming the file if it cannot be read
+    Raises :class:`~sphkit.contract.errors.ConfigError` naming the file if it cannot be read
     or holds fewer than two points in increasing ``T``.
     """
 

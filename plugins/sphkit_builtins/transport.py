@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import (
+from sphkit.contract.components import (
     Equations,
     Fields,
     FieldSpec,
@@ -19,8 +19,8 @@ from sphkit.components import (
     StateFunction,
     Sum,
 )
-from sphkit.context import CompileContext, FormulationContext, Pair
-from sphkit.jit import njit, njit_parallel, prange
+from sphkit.contract.context import CompileContext, FormulationContext, Pair
+from sphkit.contract.jit import njit, njit_parallel, prange
 
 if TYPE_CHECKING:
     import numpy as np

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Literal
 from pydantic import Field, model_validator
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import (
+from sphkit.contract.components import (
     Fields,
     Inviscid,
     PairViscosity,
@@ -21,7 +21,7 @@ from sphkit.components import (
 if TYPE_CHECKING:
     import numpy as np
 
-    from sphkit.context import CompileContext
+    from sphkit.contract.context import CompileContext
 
 
 class NoViscosity(Inviscid):

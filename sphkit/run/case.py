@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.assembly import SchemeParts
-from sphkit.components import Metric
-from sphkit.errors import SphkitError
-from sphkit.output import MACHINE_FAULTS, OutputError, atomic_write_text, write_csv, write_json, write_pvd, write_vtu
-from sphkit.registry import Registry
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.components import Metric
+from sphkit.contract.errors import SphkitError
+from sphkit.contract.output import MACHINE_FAULTS, OutputError, atomic_write_text, write_csv, write_json, write_pvd, write_vtu
+from sphkit.contract.registry import Registry
 from sphkit.run.casedir import (
     CHECKPOINT_FILE,
     PROVENANCE_FILE,
@@ -28,10 +28,10 @@ from sphkit.run.casedir import (
     write_status,
 )
 from sphkit.run.provenance import config_hash, provenance
-from sphkit.scene import StateView
-from sphkit.simulation import Checkpointing, RunOutcome, Simulation, Watchdog
+from sphkit.contract.scene import StateView
+from sphkit.engine.simulation import Checkpointing, RunOutcome, Simulation, Watchdog
 from sphkit.study import Case, dump_yaml, instantiate
-from sphkit.timestep import TimestepControl
+from sphkit.numerics.timestep import TimestepControl
 
 __all__ = ["build_simulation", "record_failure", "run_case"]
 
@@ -92,7 +92,7 @@ def run_case(
 
     A numerical failure, an invalid combination found at assembly or a crash of
     a component is recorded in the case's status and returned, never raised.
-    Raises :class:`~sphkit.output.OutputError` (naming the path) when the machine
+    Raises :class:`~sphkit.contract.output.OutputError` (naming the path) when the machine
     refuses to write (a full disk, a read-only file system: every case after this
     one would fail the same way, so the study stops) or the status itself cannot be
     written, leaving no status file: the next run runs the case again.
@@ -146,7 +146,7 @@ def run_case(
         _finish(result, log, case, registry, started, executor)
         return result
     except OSError as exc:
-        if exc.errno in MACHINE_FAULTS:  # written by a component, not through sphkit.output
+        if exc.errno in MACHINE_FAULTS:  # written by a component, not through sphkit.contract.output
             raise OutputError(f"case {case.id}: {exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else ""), exc.errno) from None
         result.reason = f"internal error: {type(exc).__name__}: {exc}"
         log.append(traceback.format_exc())

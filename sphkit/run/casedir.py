@@ -30,8 +30,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sphkit.errors import SphkitError, printable
-from sphkit.output import OutputError, atomic_write_bytes, read_json, write_csv, write_json
+from sphkit.contract.errors import SphkitError, printable
+from sphkit.contract.output import OutputError, atomic_write_bytes, read_json, write_csv, write_json
 from sphkit.run.provenance import config_changes, config_hash
 from sphkit.study import Case, read_yaml
 from sphkit.study.diagnostics import show

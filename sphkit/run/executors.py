@@ -46,9 +46,9 @@ from typing import Any, ClassVar, Literal
 
 import numba
 
-from sphkit.components import Component
-from sphkit.errors import ExitCode, SphkitError
-from sphkit.registry import Registry, build_registry, import_plugin_modules
+from sphkit.contract.components import Component
+from sphkit.contract.errors import ExitCode, SphkitError
+from sphkit.contract.registry import Registry, build_registry, import_plugin_modules
 from sphkit.run.case import run_case
 from sphkit.run.casedir import CaseResult, pack_case_files, unpack_case_files
 from sphkit.study import Case
@@ -87,7 +87,7 @@ def refuse_while_bootstrapping() -> None:
     """Raise :class:`SphkitError` if this process is a worker still importing the main script.
 
     A worker process is started with ``spawn``: it imports the user's script anew
-    (as ``__mp_main__``), and a script that calls :func:`~sphkit.api.run_study` at
+    (as ``__mp_main__``), and a script that calls :func:`~sphkit.results.api.run_study` at
     its top level, without the guard, would start a study inside every worker.
     The message is also left for the pool's owner (:data:`BOOT_REPORT_ENV`), which
     raises it instead of recording the cases as failed.
@@ -258,7 +258,7 @@ def execute(task: CaseTask, registry: Registry, progress: Callable[[float, int],
     """Run ``task`` into its directory and return its :class:`~sphkit.run.casedir.CaseResult`.
 
     A numerical failure or a crash of the case is a result, not an exception;
-    only a result that cannot be written (:class:`~sphkit.output.OutputError`)
+    only a result that cannot be written (:class:`~sphkit.contract.output.OutputError`)
     raises.
     """
     return run_case(task.case, registry, task.directory, task.snapshots, progress, executor=task.label, resume=task.resume)

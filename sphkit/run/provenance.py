@@ -32,7 +32,7 @@ from importlib import metadata
 from typing import Any
 
 from sphkit import __version__
-from sphkit.registry import Registry
+from sphkit.contract.registry import Registry
 from sphkit.study.model import SchemeConfig, component_slots
 
 __all__ = [

@@ -28,8 +28,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from sphkit.errors import SphkitError, printable
-from sphkit.output import OutputError, atomic_write_text
+from sphkit.contract.errors import SphkitError, printable
+from sphkit.contract.output import OutputError, atomic_write_text
 from sphkit.run.casedir import STATUS_FILE, SUMMARY_FILE
 
 __all__ = ["LOCK_FILE", "MARKER_FILE", "RootBusy", "RootLock", "check_study_path", "is_study_root", "study_root"]

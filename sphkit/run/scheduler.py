@@ -14,7 +14,7 @@ interrupted case continues from its checkpoint; when its checkpoint cannot serve
 **Interruption.** ``stop`` (set by the first Ctrl-C, see :func:`graceful_interrupts`)
 starts no further case and lets the running ones finish and be recorded; a
 :class:`KeyboardInterrupt` (the second Ctrl-C; SIGTERM and SIGHUP at once, as
-:class:`~sphkit.errors.Terminated`) aborts: the running cases are killed and
+:class:`~sphkit.contract.errors.Terminated`) aborts: the running cases are killed and
 discarded whole (their directories have no status file, so the next run runs them,
 from their last checkpoint with ``resume``). A fault of the study itself (a result
 that cannot be written, e.g. a full disk; an executor that went away) stops it the
@@ -34,9 +34,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sphkit.errors import ConfigError, Problem, SphkitError, Terminated
-from sphkit.output import OutputError
-from sphkit.registry import Registry
+from sphkit.contract.errors import ConfigError, Problem, SphkitError, Terminated
+from sphkit.contract.output import OutputError
+from sphkit.contract.registry import Registry
 from sphkit.run.case import record_failure
 from sphkit.run.casedir import (
     STATUS_FILE,
@@ -474,7 +474,7 @@ class Interrupts(threading.Event):
 
     def raise_abort(self) -> None:
         """Raise what aborts the running cases: :class:`KeyboardInterrupt`, or
-        :class:`~sphkit.errors.Terminated` for SIGTERM and SIGHUP."""
+        :class:`~sphkit.contract.errors.Terminated` for SIGTERM and SIGHUP."""
         if self.signum == signal.SIGINT:
             raise KeyboardInterrupt
         raise Terminated(self.signum)
@@ -489,7 +489,7 @@ STOP_NOW = (signal.SIGTERM, signal.SIGHUP)
 def graceful_interrupts(stop: Interrupts, notify: Callable[[str], None]) -> Iterator[Interrupts]:
     """While inside, the first SIGINT sets ``stop`` (no new case starts, the running
     ones finish) and the second sets ``stop.abort`` and raises :class:`KeyboardInterrupt`
-    (abort); SIGTERM and SIGHUP abort at once (:class:`~sphkit.errors.Terminated`). An
+    (abort); SIGTERM and SIGHUP abort at once (:class:`~sphkit.contract.errors.Terminated`). An
     interrupt that lands where Python cannot raise it (inside a C callback, e.g. of
     numba's compiler) is not printed: the scheduler sees ``stop.abort`` at its next look
     and aborts then; after an abort no exception of a finaliser is printed (objects the

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from sphkit.components import NAME_PATTERN
-from sphkit.errors import SphkitError
+from sphkit.contract.components import NAME_PATTERN
+from sphkit.contract.errors import SphkitError
 
 __all__ = ["SKELETON_CATEGORIES", "Skeleton", "package_name", "write_skeleton"]
 
@@ -81,7 +81,7 @@ def class_name(component: str) -> str:
 def write_skeleton(name: str, category: str, directory: Path, component: str | None = None) -> Skeleton:
     """Write the skeleton package ``directory/name``.
 
-    Raises :class:`~sphkit.errors.SphkitError` (a usage error) for an invalid
+    Raises :class:`~sphkit.contract.errors.SphkitError` (a usage error) for an invalid
     name, an unknown category or an existing target directory.
     """
     if not DIST_PATTERN.match(name):

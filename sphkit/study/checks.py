@@ -16,7 +16,7 @@ itself:
   has no neighbour in its kernel's support: no SPH sum);
 * a scene with walls needs a boundary treatment, and the corrections, viscosity
   and boundaries must be of classes the assembly knows: the assembly's own sorting
-  of the parts (:func:`sphkit.assembly._sort`, what ``run`` refuses) is asked;
+  of the parts (:func:`sphkit.engine.assembly.check_parts`, what ``run`` refuses) is asked;
 * the memory a case needs must fit in the machine's (an estimate, from the
   particle count: :func:`estimate_memory`).
 
@@ -40,10 +40,10 @@ from functools import cached_property
 
 import numpy as np
 
-from sphkit.components import Component, KernelCorrection
-from sphkit.errors import ConfigError, Problem, SphkitError
-from sphkit.registry import Registry
-from sphkit.scene import SceneSetup
+from sphkit.contract.components import Component, KernelCorrection
+from sphkit.contract.errors import ConfigError, Problem, SphkitError
+from sphkit.contract.registry import Registry
+from sphkit.contract.scene import SceneSetup
 from sphkit.study.cases import Case
 from sphkit.study.diagnostics import KeyPath
 from sphkit.study.model import ComponentSpec
@@ -329,7 +329,7 @@ def _assembly_refusals(case: Case, facts: SceneFacts, registry: Registry, memo: 
     """What the assembly refuses in this combination of parts and scene (walls without a
     boundary treatment, two treatments, parts of classes it cannot place), asked of the
     assembly itself: ``run`` refuses exactly this. Correction order is :func:`_correction_order`'s."""
-    from sphkit.assembly import SchemeParts, _sort  # the engine: imported when a scene was built
+    from sphkit.engine.assembly import SchemeParts, check_parts  # the engine: imported when a scene was built
 
     if facts.walls is None:
         return []
@@ -352,7 +352,7 @@ def _assembly_refusals(case: Case, facts: SceneFacts, registry: Registry, memo: 
             memo.assembly[key] = (specs, [])  # a component that cannot be created: the schema checks say why
         else:
             try:
-                _sort(parts, facts.walls)
+                check_parts(parts, facts.walls)
                 memo.assembly[key] = (specs, [])
             except ConfigError as exc:
                 memo.assembly[key] = (specs, [p for p in exc.problems if not _about_order(p)])

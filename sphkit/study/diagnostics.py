@@ -24,7 +24,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticCustomError
 
-from sphkit.errors import Problem, printable
+from sphkit.contract.errors import Problem, printable
 
 KeyPath = tuple[str | int, ...]
 

@@ -1,7 +1,7 @@
 """Reading a study: the public entry points and the :class:`Study` they return.
 
 :func:`load_study` collects *every* problem of a file and raises them together
-in one :class:`~sphkit.errors.ConfigError`, each placed at its file, key path
+in one :class:`~sphkit.contract.errors.ConfigError`, each placed at its file, key path
 and line. The steps, each in its module of :mod:`sphkit.study`:
 
 1. :mod:`~sphkit.study.variants`: the document against
@@ -30,8 +30,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from sphkit.errors import ConfigError, Problem, format_path
-from sphkit.registry import Registry
+from sphkit.contract.errors import ConfigError, Problem, format_path
+from sphkit.contract.registry import Registry
 from sphkit.study.cases import Case, build_cases
 from sphkit.study.checks import check_cases, max_cases
 from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, one_of, show, unique_issues

@@ -382,7 +382,7 @@ class OutputsConfig(_Model):
 
 class ClaimRule(_Model):
     """A rule of the report's section "The paper's claim", decided per layout (the cases
-    of one sweep group, their seeds as repetitions); see :mod:`sphkit.report`.
+    of one sweep group, their seeds as repetitions); see :mod:`sphkit.results.report`.
 
     ``beats``: ``method`` beats ``other`` if its ``|measure|`` at ``time`` is lower in at
     least ``at_least`` of every ``of`` seeds (a seed where only ``other`` stopped early

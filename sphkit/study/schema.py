@@ -8,7 +8,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from sphkit.registry import Registry
+from sphkit.contract.registry import Registry
 from sphkit.study.model import SchemeConfig, StudyDocument, component_slots
 
 __all__ = ["study_json_schema"]

@@ -11,9 +11,9 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticCustomError, PydanticUndefined
 
-from sphkit.components import Component
-from sphkit.errors import ConfigError, Problem, UnknownComponentError
-from sphkit.registry import Registry
+from sphkit.contract.components import Component
+from sphkit.contract.errors import ConfigError, Problem, UnknownComponentError
+from sphkit.contract.registry import Registry
 from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, issues_from_validation, show
 from sphkit.study.model import ComponentSpec, component_slots
 from sphkit.study.yamlio import plain

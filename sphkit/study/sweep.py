@@ -11,8 +11,8 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from sphkit.errors import format_path
-from sphkit.registry import Registry
+from sphkit.contract.errors import format_path
+from sphkit.contract.registry import Registry
 from sphkit.study.cases import case_config, signature
 from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, show, unique_issues
 from sphkit.study.model import ComponentSpec, SchemeConfig, SweepConfig, unknown_variant_message

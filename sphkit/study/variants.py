@@ -12,7 +12,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from sphkit.registry import Registry
+from sphkit.contract.registry import Registry
 from sphkit.study.diagnostics import Issue, issues_from_validation, show, unique_issues
 from sphkit.study.merge import merge_scheme, origin
 from sphkit.study.model import ComponentSpec, SchemeConfig, StudyDocument

@@ -31,7 +31,7 @@ import yaml
 from yaml.constructor import ConstructorError
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from sphkit.errors import ConfigError, Problem
+from sphkit.contract.errors import ConfigError, Problem
 
 __all__ = [
     "SourceMap",

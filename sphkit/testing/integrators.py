@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from sphkit.components import Integrator
-from sphkit.integrate import System
+from sphkit.contract.components import Integrator
+from sphkit.contract.integrate import System
 
 __all__ = ["evaluations_per_step", "order_steps", "separable_error", "separable_observed_order"]
 

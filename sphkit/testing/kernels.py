@@ -2,7 +2,7 @@
 kit (:mod:`sphkit.testing.conformance`), sphkit's own tests
 (``tests/test_kernels.py``) and ``benchmarks/kernel_moments.py``.
 
-Every function works on a :class:`~sphkit.kernel_eval.CompiledKernel` (or on the
+Every function works on a :class:`~sphkit.numerics.kernel_eval.CompiledKernel` (or on the
 kernel's shape functions) at ``h = 1`` unless told otherwise.
 
 What is measured, and the tolerances the kit and the tests apply
@@ -43,8 +43,8 @@ from contextlib import contextmanager
 import numba
 import numpy as np
 
-from sphkit.components import Kernel
-from sphkit.kernel_eval import CompiledKernel
+from sphkit.contract.components import Kernel
+from sphkit.numerics.kernel_eval import CompiledKernel
 
 __all__ = [
     "BALL_VOLUME",

@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from sphkit.components import Integrator
-from sphkit.integrate import System
+from sphkit.contract.components import Integrator
+from sphkit.contract.integrate import System
 
 
 def _rates(P: np.ndarray, R: np.ndarray) -> None:

@@ -7,7 +7,7 @@
 
 Wall particles and body forces: give ``wall`` (a boolean mask of the particles that are
 wall particles) and a boundary in ``parts.boundaries`` (a
-:class:`~sphkit.components.ParticleBoundary`); body forces come from
+:class:`~sphkit.contract.components.ParticleBoundary`); body forces come from
 ``parts.body_forces`` and act on the fluid particles only, as in a simulation.
 """
 
@@ -17,11 +17,11 @@ from contextlib import AbstractContextManager
 
 import numpy as np
 
-from sphkit.assembly import Buffers, Pipeline, SchemeParts, assemble
-from sphkit.components import ParticleBoundary
-from sphkit.jit import threads_for_pairs
-from sphkit.neighbours import Box, build_neighbours
-from sphkit.state import Layout
+from sphkit.engine.assembly import Buffers, Pipeline, SchemeParts, assemble
+from sphkit.contract.components import ParticleBoundary
+from sphkit.contract.jit import threads_for_pairs
+from sphkit.numerics.neighbours import Box, build_neighbours
+from sphkit.numerics.state import Layout
 
 
 class RateProbe:
@@ -51,12 +51,12 @@ class RateProbe:
     wall
         Optional boolean mask ``[n]``: the particles that are wall particles. The scheme is
         then assembled with walls (``parts.boundaries`` must name one
-        :class:`~sphkit.components.ParticleBoundary`); the probe fills what a simulation
+        :class:`~sphkit.contract.components.ParticleBoundary`); the probe fills what a simulation
         fills for them: ``kind = 1``, ``vwall`` (their velocity ``v``), ``xwall`` (their
         position) and, with ``wall_surface``, ``wall_offset``.
     wall_surface
         The nearest point of the wall surface to each wall particle ``[n_wall, dim]``, in
-        the order of the wall particles in ``x`` (:attr:`sphkit.scene.Walls.surface`);
+        the order of the wall particles in ``x`` (:attr:`sphkit.contract.scene.Walls.surface`);
         needed by a boundary that reads ``wall_offset``.
     """
 
@@ -186,7 +186,7 @@ class RateProbe:
         """``(K + U, S)``: the signed rate of the total energy of the rates,
         ``K + U = sum_i m_i v_i . dv_i/dt + sum_i m_i (p_i/rho_i^2) drho_i/dt`` (negative: the
         rates remove energy), and the gross power ``S`` it is to be judged against (the sum
-        of the magnitudes of the terms; :func:`sphkit.energy.balance_residual` is
+        of the magnitudes of the terms; :func:`sphkit.engine.energy.balance_residual` is
         ``|K + U| / S``). ``fluid_only``: the fluid particles' sums (wall particles keep
         their velocity). Body forces are in ``dv/dt``: their work is in ``K``."""
         keep = self.fluid if fluid_only else np.ones(self.wall.shape, dtype=bool)
@@ -213,7 +213,7 @@ def signed_energy_rate(
     """``(K + U, S)`` with ``K = sum_i m_i v_i . a_i`` (the power of the momentum equation),
     ``U = sum_i m_i (p_i/rho_i^2) drho_i/dt`` (the internal energy rate of the continuity
     equation) and the gross power ``S = sum_i |m_i v_i . a_i| + sum_i |m_i (p_i/rho_i^2)
-    drho_i/dt|``: the signed counterpart of :func:`sphkit.energy.balance_residual`
+    drho_i/dt|``: the signed counterpart of :func:`sphkit.engine.energy.balance_residual`
     (``|K + U| / S``)."""
     n = len(m)
     kinetic = m * np.einsum("ij,ij->i", np.reshape(v, (n, -1)), np.reshape(a, (n, -1)))

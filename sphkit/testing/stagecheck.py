@@ -23,10 +23,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sphkit.components import rate
-from sphkit.jit import threads_for_pairs
-from sphkit.stages import Buffers, PostStep, Stage
-from sphkit.state import Layout
+from sphkit.contract.components import rate
+from sphkit.contract.jit import threads_for_pairs
+from sphkit.engine.stages import Buffers, PostStep, Stage
+from sphkit.numerics.state import Layout
 
 
 @dataclass(frozen=True)

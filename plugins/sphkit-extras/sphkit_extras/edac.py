@@ -7,9 +7,9 @@ from typing import TYPE_CHECKING
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.components import Equations, Fields, FieldSpec, Formulation, Physics, Sum
-from sphkit.context import FormulationContext, Pair
-from sphkit.jit import njit
+from sphkit.contract.components import Equations, Fields, FieldSpec, Formulation, Physics, Sum
+from sphkit.contract.context import FormulationContext, Pair
+from sphkit.contract.jit import njit
 
 if TYPE_CHECKING:
     import numpy as np

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from sphkit import Registry, hookimpl
-from sphkit.components import Integrator
-from sphkit.integrate import Splitting, SplittingStepper, System
+from sphkit.contract.components import Integrator
+from sphkit.contract.integrate import Splitting, SplittingStepper, System
 
 #: The coefficients of Omelyan, Mryglod & Folk (2002), eq. (20).
 XI = 0.1786178958448091
@@ -46,7 +46,7 @@ class PEFRL(Integrator):
     -0.2123418310626054`, :math:`\\chi = -0.06626458266981849`; the density
     (and any other evolved field) is kicked like the velocity, and a drift
     moves the particles with the filtered velocity when the scheme has one. It
-    runs on :class:`sphkit.integrate.SplittingStepper`, which evaluates the
+    runs on :class:`sphkit.contract.integrate.SplittingStepper`, which evaluates the
     rates once per kick that follows a drift: **four evaluations per step**.
 
     **Order.** For rates that depend on the positions only (the Hamiltonian

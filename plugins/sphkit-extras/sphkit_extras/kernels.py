@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from sphkit import Kernel, Registry, hookimpl
-from sphkit.components import ShapeFunction
+from sphkit.contract.components import ShapeFunction
 
 
 def _c6_1d_w(q: float) -> float:

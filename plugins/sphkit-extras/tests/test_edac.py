@@ -16,7 +16,7 @@ from sphkit_extras.edac import RHO_SUM, Edac
 
 # The modules of sphkit a plugin may import: those the plugin guide names (it lists no set
 # of its own; see the README's notes), and the testing helpers.
-PUBLIC_MODULES = {"sphkit", "sphkit.components", "sphkit.context", "sphkit.jit", "sphkit.scene", "sphkit.integrate"}
+PUBLIC_MODULES = {"sphkit", "sphkit.contract.components", "sphkit.contract.context", "sphkit.contract.jit", "sphkit.contract.scene", "sphkit.contract.integrate"}
 
 
 def lattice(n: int, dx: float) -> np.ndarray:

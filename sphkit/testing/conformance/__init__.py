@@ -21,7 +21,7 @@ own plugin's components.)
 What is checked
 ---------------
 *Structure*, for every category: the class derives from one of its category's
-base classes (:mod:`sphkit.components`; the base class is the component's kind);
+base classes (:mod:`sphkit.contract.components`; the base class is the component's kind);
 ``name`` is snake_case; ``description``, ``reference`` and a docstring are
 there; ``Params`` is a frozen pydantic model that rejects unknown keys; every
 parameter set in ``examples`` is valid; the methods the base class asks for
@@ -39,7 +39,7 @@ below are well formed.
 - ``eos`` (:mod:`.eos`): pressure increasing with density over ``[rho0/2, 2 rho0]``,
   ``p(rho0)`` = ``background_pressure``, ``c^2 = dp/drho``, ``c(rho0)`` =
   ``reference_sound_speed``, the functions compile to the same numbers, a
-  non-positive or non-finite ``rho0`` is a :class:`~sphkit.errors.ConfigError`;
+  non-positive or non-finite ``rho0`` is a :class:`~sphkit.contract.errors.ConfigError`;
   the internal energy is zero at ``rho0``, equals ``int p/rho^2 drho`` by
   Gauss-Legendre quadrature and has ``de/drho = p/rho^2``.
 - ``correction`` (:mod:`.correction`), kernel corrections: on random clouds
@@ -77,7 +77,7 @@ below are well formed.
   :mod:`sphkit.testing.integrators` ``separable_order``; a step costs
   ``evaluations_per_step`` evaluations.
 - ``scene`` (:mod:`.scene`): ``build()`` returns a valid
-  :class:`~sphkit.scene.SceneSetup` (finite arrays of matching shapes, positive
+  :class:`~sphkit.contract.scene.SceneSetup` (finite arrays of matching shapes, positive
   masses, densities and spacing, walls and bounds consistent) that the
   watchdog accepts, with ``estimate_particles()`` close to the count.
 - ``metric`` (:mod:`.metric`): on a scene that lists it among its default
@@ -126,8 +126,8 @@ import re
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from sphkit.components import Component
-from sphkit.registry import Entry, Registry, build_registry
+from sphkit.contract.components import Component
+from sphkit.contract.registry import Entry, Registry, build_registry
 from sphkit.testing.conformance._framework import (
     DECLARATIONS,
     DEFAULT_EXAMPLES,
@@ -206,7 +206,7 @@ def check(
     ----------
     component
         A component class, an instance (checked with its own parameters
-        instead of ``examples``) or a registry :class:`~sphkit.registry.Entry`.
+        instead of ``examples``) or a registry :class:`~sphkit.contract.registry.Entry`.
     dims
         Only these dimensions (default: every dimension the category's checks use
         that the component supports).
@@ -216,7 +216,7 @@ def check(
         Hypothesis examples per cloud-based check (default :data:`DEFAULT_EXAMPLES`).
     registry
         Where the reference components come from (default: a fresh
-        :func:`~sphkit.registry.build_registry`).
+        :func:`~sphkit.contract.registry.build_registry`).
 
     Returns
     -------
@@ -269,7 +269,7 @@ def conformance_entries(
     category
         Only this category (default: all).
     registry
-        The registry to read (default: :func:`~sphkit.registry.build_registry`).
+        The registry to read (default: :func:`~sphkit.contract.registry.build_registry`).
     provider
         Only components from this plugin: a distribution name (``sphkit-extras``),
         an entry-point label (``sphkit-extras:kernels``) or a module name.

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.assembly import SchemeParts
-from sphkit.components import Component, Formulation, Viscosity
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.components import Component, Formulation, Viscosity
 from sphkit.testing.conformance._framework import BENCH_EOS, BENCH_KERNEL, Context
 from sphkit.testing.probe import RateProbe
 

@@ -8,8 +8,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sphkit.components import Component
-from sphkit.registry import Registry, build_registry
+from sphkit.contract.components import Component
+from sphkit.contract.registry import Registry, build_registry
 from sphkit.testing import kernels as km
 
 #: Hypothesis examples per cloud-based check, unless ``check(max_examples=...)`` says otherwise.

@@ -6,18 +6,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphkit.assembly import SchemeParts, assemble
-from sphkit.components import Boundary, ForceBoundary, ParticleBoundary
-from sphkit.kernel_eval import as_compiled
-from sphkit.scene import SceneSetup, Walls
-from sphkit.simulation import Simulation
+from sphkit.engine.assembly import SchemeParts, assemble
+from sphkit.contract.components import Boundary, ForceBoundary, ParticleBoundary
+from sphkit.numerics.kernel_eval import as_compiled
+from sphkit.contract.scene import SceneSetup, Walls
+from sphkit.engine.simulation import Simulation
 from sphkit.testing.conformance._framework import (
     BENCH_EOS,
     BENCH_KERNEL,
     Context,
     require,
 )
-from sphkit.timestep import TimestepControl
+from sphkit.numerics.timestep import TimestepControl
 
 
 def boundary_behaviour(ctx: Context, boundary: Boundary, example: int | None) -> None:

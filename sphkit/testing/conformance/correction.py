@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import Correction, DensityTerm, KernelCorrection, VelocityFilter
+from sphkit.contract.components import Correction, DensityTerm, KernelCorrection, VelocityFilter
 from sphkit.testing.conformance._bench import probe, sums_by_row
 from sphkit.testing.conformance._framework import Context, require
 

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from sphkit.components import EquationOfState
-from sphkit.errors import ConfigError
+from sphkit.contract.components import EquationOfState
+from sphkit.contract.errors import ConfigError
 from sphkit.testing.conformance._framework import Context, overrides, require
 
 _DENSITY_RATIOS = np.linspace(0.5, 2.0, 151)
@@ -37,7 +37,7 @@ def eos_behaviour(ctx: Context, eos: EquationOfState, example: int | None) -> No
 
 def _eos_state_function(eos: EquationOfState) -> None:
     """``state_function``'s ``(p, c)`` equal ``functions``' pressure and sound speed."""
-    from sphkit.kernel_eval import as_compiled
+    from sphkit.numerics.kernel_eval import as_compiled
 
     for rho0 in _REFERENCE_DENSITIES:
         state = eos.state_function(rho0)
@@ -103,7 +103,7 @@ def _eos_reference_sound_speed(eos: EquationOfState) -> None:
 
 
 def _eos_compiles(eos: EquationOfState) -> None:
-    from sphkit.kernel_eval import as_compiled
+    from sphkit.numerics.kernel_eval import as_compiled
 
     rho0 = 1000.0
     pressure, sound_speed = eos.functions(rho0)
@@ -144,7 +144,7 @@ def _energy_scale(eos: EquationOfState, rho0: float) -> float:
 
 
 def _energy_zero(eos: EquationOfState) -> None:
-    from sphkit.kernel_eval import as_compiled
+    from sphkit.numerics.kernel_eval import as_compiled
 
     for rho0 in _REFERENCE_DENSITIES:
         e = eos.internal_energy(rho0)
@@ -157,7 +157,7 @@ def _energy_zero(eos: EquationOfState) -> None:
 
 def _energy_quadrature(eos: EquationOfState) -> None:
     """``e(rho) = int_{rho0}^{rho} p(s)/s^2 ds``, by 40-point Gauss-Legendre quadrature."""
-    from sphkit.kernel_eval import as_compiled
+    from sphkit.numerics.kernel_eval import as_compiled
 
     nodes, weights = np.polynomial.legendre.leggauss(40)
     for rho0 in _REFERENCE_DENSITIES:

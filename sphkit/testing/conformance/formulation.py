@@ -9,12 +9,12 @@ viscosity, and three kernel chains: the plain kernel, kernel renormalisation
   fields it declares (every other column set to NaN changes nothing; every
   declared read changes something);
 - ``formulation.momentum``: ``sum_i m_i dv_i/dt = 0`` to round-off where
-  :meth:`~sphkit.components.Formulation.conserves_momentum` says so, the
+  :meth:`~sphkit.contract.components.Formulation.conserves_momentum` says so, the
   measured residual reported otherwise;
 - ``formulation.energy_balance``: the rate of the total energy,
   ``sum m v.dv/dt + sum m (p/rho^2) drho/dt``, vanishes (to round-off, relative to
-  the gross power, :func:`sphkit.energy.balance_residual`) where
-  :meth:`~sphkit.components.Formulation.conserves_energy` says so, the measured
+  the gross power, :func:`sphkit.engine.energy.balance_residual`) where
+  :meth:`~sphkit.contract.components.Formulation.conserves_energy` says so, the measured
   residual reported otherwise;
 - ``formulation.galilean_invariance``: a uniform velocity added to every
   particle changes ``dv/dt`` and ``drho/dt`` by round-off only and ``dx/dt`` by
@@ -42,9 +42,9 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.assembly import SchemeParts
-from sphkit.components import Component, Formulation
-from sphkit.energy import balance_residual
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.components import Component, Formulation
+from sphkit.engine.energy import balance_residual
 from sphkit.testing.conformance import physics
 from sphkit.testing.conformance._bench import probe
 from sphkit.testing.conformance._framework import BENCH_EOS, BENCH_KERNEL, Context, require
@@ -162,7 +162,7 @@ def _energy(ctx: Context, f: Formulation, spec: Any, chain: list[Component], ord
         require(
             residual <= ROUND_OFF,
             f"declared to conserve energy, but |K + U| = {residual:.3g} of the gross power "
-            "(K = sum m v.dv/dt, U = sum m p/rho^2 drho/dt; sphkit.energy.balance_residual)",
+            "(K = sum m v.dv/dt, U = sum m p/rho^2 drho/dt; sphkit.engine.energy.balance_residual)",
         )
     else:
         out.append(residual)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sphkit.components import Integrator
+from sphkit.contract.components import Integrator
 from sphkit.testing import kernels as km
 from sphkit.testing.conformance._framework import ORDER_TOL, Context, require
 

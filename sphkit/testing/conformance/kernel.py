@@ -9,7 +9,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from sphkit.components import Kernel
+from sphkit.contract.components import Kernel
 from sphkit.testing import kernels as km
 from sphkit.testing.conformance._framework import Context, require
 

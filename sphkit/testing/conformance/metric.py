@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import Metric
-from sphkit.scene import SceneSetup, StateView
+from sphkit.contract.components import Metric
+from sphkit.contract.scene import SceneSetup, StateView
 from sphkit.testing.conformance._framework import Context, require
 
 #: The scene a metric is checked on when no registered scene lists it among its defaults.

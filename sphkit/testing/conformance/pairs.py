@@ -1,6 +1,6 @@
 """Conformance check of pair terms seen from both ends: the framework's loop visits every
 pair once with the terms' two-sided forms; the same rates must come out of its gather
-loop over the one-sided terms (``RateProbe(..., loop="gather")``, :mod:`sphkit.formloop`),
+loop over the one-sided terms (``RateProbe(..., loop="gather")``, :mod:`sphkit.engine.formloop`),
 here with the built-in ``symmetric`` formulation."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import Component, DensityTerm, PairViscosity, VelocityFilter
+from sphkit.contract.components import Component, DensityTerm, PairViscosity, VelocityFilter
 from sphkit.testing.conformance._bench import probe
 from sphkit.testing.conformance._framework import Context, require
 
@@ -40,7 +40,7 @@ def pair_terms_behaviour(ctx: Context, component: Component, example: int | None
 
 def _applies(ctx: Context, component: Component, dim: int) -> bool:
     """Whether a scheme with ``component`` assembles in ``dim`` dimensions."""
-    from sphkit.errors import ConfigError
+    from sphkit.contract.errors import ConfigError
     from sphkit.testing.strategies import CloudSpec
 
     cloud = CloudSpec(dim=dim, kind="uniform", n=8, h_factor=1.5, seed=0, rho_noise=0.0).build()

@@ -41,8 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.assembly import SchemeParts
-from sphkit.components import Component, Formulation
+from sphkit.engine.assembly import SchemeParts
+from sphkit.contract.components import Component, Formulation
 from sphkit.testing.conformance._bench import probe
 from sphkit.testing.conformance._framework import BENCH_EOS, BENCH_KERNEL, Context, require
 from sphkit.testing.probe import RateProbe
@@ -288,7 +288,7 @@ class _PairTable:
         self.r, self.dist = r[keep], dist[keep]
 
     def gradient(self, choice: str) -> np.ndarray:
-        """The pair gradient ``choice`` seen from ``i`` (:func:`sphkit.formloop.gradient_of`)."""
+        """The pair gradient ``choice`` seen from ``i`` (:func:`sphkit.engine.formloop.gradient_of`)."""
         if choice == "evaluation_point":
             return self.g
         if choice == "as_written":

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from sphkit.components import Scene
-from sphkit.scene import SceneSetup
-from sphkit.simulation import Watchdog
+from sphkit.contract.components import Scene
+from sphkit.contract.scene import SceneSetup
+from sphkit.engine.simulation import Watchdog
 from sphkit.testing.conformance._framework import Context, require
 
 
@@ -17,7 +17,7 @@ def scene_behaviour(ctx: Context, scene: Scene, example: int | None) -> None:
 
     def build() -> None:
         setup = scene.build()
-        require(isinstance(setup, SceneSetup), f"build() returned {type(setup).__name__}; expected sphkit.scene.SceneSetup")
+        require(isinstance(setup, SceneSetup), f"build() returned {type(setup).__name__}; expected sphkit.contract.scene.SceneSetup")
         built.append(setup)
 
     if not ctx.rec.run("scene.builds", build, example=example):

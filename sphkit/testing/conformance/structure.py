@@ -8,7 +8,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from sphkit.components import (
+from sphkit.contract.components import (
     CATEGORIES,
     NAME_PATTERN,
     RIGID_MOTIONS,
@@ -70,7 +70,7 @@ def structure(rec: Recorder, cls: Any, instance: Component | None) -> list[Compo
         "structure.category",
         lambda: require(
             is_component and getattr(cls, "category", None) in CATEGORIES,
-            f"{cls!r} must derive from a category base class of sphkit.components "
+            f"{cls!r} must derive from a category base class of sphkit.contract.components "
             f"(Kernel, EquationOfState, ...); category is {getattr(cls, 'category', None)!r}",
         ),
     )
@@ -174,7 +174,7 @@ def _check_methods(cls: type[Component]) -> None:
     if category not in KINDS:
         return  # e.g. executors: checked by their own base class
     found = kind_of(cls)
-    choices = " or ".join(f"sphkit.components.{b.__name__}" for b, _ in KINDS[category])
+    choices = " or ".join(f"sphkit.contract.components.{b.__name__}" for b, _ in KINDS[category])
     require(found is not None, f"a {category} component must derive from {choices}")
     assert found is not None
     base, methods = found
@@ -184,7 +184,7 @@ def _check_methods(cls: type[Component]) -> None:
             missing.append(attr)
         elif not isinstance(inspect.getattr_static(cls, attr), property) and not callable(getattr(cls, attr)):
             missing.append(f"{attr} (not callable)")
-    require(not missing, f"{cls.__name__} does not provide {', '.join(missing)} (see sphkit.components.{base.__name__})")
+    require(not missing, f"{cls.__name__} does not provide {', '.join(missing)} (see sphkit.contract.components.{base.__name__})")
     if category == "kernel":
         dims = getattr(cls, "dimensions", ())
         require(
@@ -204,7 +204,7 @@ def _check_fields(instance: Component) -> None:
     """``fields(dim)`` returns a :class:`Fields` of names and :class:`FieldSpec` for every dimension."""
     for dim in (1, 2, 3):
         f = instance.fields(dim)
-        require(isinstance(f, Fields), f"fields({dim}) returned {f!r}; expected sphkit.components.Fields")
+        require(isinstance(f, Fields), f"fields({dim}) returned {f!r}; expected sphkit.contract.components.Fields")
         for attr in ("reads", "writes"):
             names = getattr(f, attr)
             require(

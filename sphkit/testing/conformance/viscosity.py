@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import Inviscid, PairViscosity, Viscosity
+from sphkit.contract.components import Inviscid, PairViscosity, Viscosity
 from sphkit.testing.conformance._bench import probe
 from sphkit.testing.conformance._framework import RIGID_TOL, Context, require
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 
 from sphkit import Registry, hookimpl
-from sphkit.components import VelocityFilter
+from sphkit.contract.components import VelocityFilter
 
 
 class KillWorker(VelocityFilter):

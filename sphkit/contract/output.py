@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.errors import ExitCode, SphkitError
+from sphkit.contract.errors import ExitCode, SphkitError
 
 #: Error numbers that put the fault on the machine, not on the path asked for: a full disk
 #: or quota, a read-only or failing file system, no permission, no memory.

@@ -35,11 +35,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sphkit.assembly import Pipeline, SchemeParts, assemble
-from sphkit.components import DensityFunction, DensityTerm, ForceBoundary, Inviscid, MarkerPotential, StateCorrection
-from sphkit.jit import njit, njit_particles, prange
-from sphkit.kernel_eval import as_compiled
-from sphkit.stages import Buffers
+from sphkit.engine.assembly import Pipeline, SchemeParts, assemble
+from sphkit.contract.components import DensityFunction, DensityTerm, ForceBoundary, Inviscid, MarkerPotential, StateCorrection
+from sphkit.contract.jit import njit, njit_particles, prange
+from sphkit.numerics.kernel_eval import as_compiled
+from sphkit.engine.stages import Buffers
 
 #: The columns every case's time series carries.
 ENERGY_COLUMNS = ("E", "E_kinetic", "E_internal", "E_potential", "E_drift")

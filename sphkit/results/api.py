@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from sphkit.errors import SphkitError
-from sphkit.output import read_json, read_mesh, read_table, read_vtu
-from sphkit.registry import build_registry, import_plugin_modules
-from sphkit.report import write_report
+from sphkit.contract.errors import SphkitError
+from sphkit.contract.output import read_json, read_mesh, read_table, read_vtu
+from sphkit.contract.registry import build_registry, import_plugin_modules
+from sphkit.results.report import write_report
 from sphkit.run.case import run_case as _run_case
 from sphkit.run.casedir import PROVENANCE_FILE, STATUS_FILE, case_directory
 from sphkit.run.progress import StudyProgress
@@ -177,7 +177,7 @@ class CaseResults:
     @property
     def series(self) -> pd.DataFrame:
         """The time series (``series.csv``) as a pandas DataFrame: one row per recorded
-        time, numbers as ``float64`` (see :func:`sphkit.output.read_table`)."""
+        time, numbers as ``float64`` (see :func:`sphkit.contract.output.read_table`)."""
         return self._read("series.csv", read_table, pd.DataFrame())
 
     @property
@@ -269,7 +269,7 @@ class StudyResults(Mapping[str, CaseResults]):
     def summary(self) -> pd.DataFrame:
         """``summary.csv`` as a pandas DataFrame, one row per case: metric columns
         ``float64`` (NaN where a case did not reach an output time), ``status`` and
-        ``variant`` categoricals (see :func:`sphkit.output.read_table`)."""
+        ``variant`` categoricals (see :func:`sphkit.contract.output.read_table`)."""
         path = self.directory / "summary.csv"
         return read_table(path) if path.exists() else pd.DataFrame()
 
@@ -354,7 +354,7 @@ def _registry(registry: Any, plugins: Sequence[str]) -> Any:
 
 
 def load_study(path: str | Path, *, registry: Any = None, plugins: Sequence[str] = ()) -> Any:
-    """Read and validate a study file (every problem at once, as a :class:`~sphkit.errors.ConfigError`).
+    """Read and validate a study file (every problem at once, as a :class:`~sphkit.contract.errors.ConfigError`).
 
     ``registry`` defaults to the installed plugins plus the importable modules
     ``plugins``; give :func:`run_study` the same ``plugins``.

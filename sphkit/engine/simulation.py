@@ -15,18 +15,18 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.assembly import Buffers, Pipeline, SchemeParts, assemble, gravity_of
-from sphkit.components import ForceBoundary, Integrator, Metric, ParticleBoundary
-from sphkit.energy import EnergyMeter, EnergyParts, energy_balance
-from sphkit.errors import ConfigError, Problem, SphkitError
-from sphkit.integrate import System, restore_stepper, stepper_state
-from sphkit.cores import CoreShare
-from sphkit.jit import jit_seconds, njit, njit_parallel, njit_particles, prange, threads_for_pairs
-from sphkit.neighbours import Box, NeighbourSearch, spatial_order
-from sphkit.output import atomic_write_bytes
-from sphkit.scene import SceneSetup, StateView
-from sphkit.state import Column
-from sphkit.timestep import TimestepControl
+from sphkit.engine.assembly import Buffers, Pipeline, SchemeParts, assemble, gravity_of
+from sphkit.contract.components import ForceBoundary, Integrator, Metric, ParticleBoundary
+from sphkit.engine.energy import EnergyMeter, EnergyParts, energy_balance
+from sphkit.contract.errors import ConfigError, Problem, SphkitError
+from sphkit.contract.integrate import System, restore_stepper, stepper_state
+from sphkit.contract.cores import CoreShare
+from sphkit.contract.jit import jit_seconds, njit, njit_parallel, njit_particles, prange, threads_for_pairs
+from sphkit.numerics.neighbours import Box, NeighbourSearch, spatial_order
+from sphkit.contract.output import atomic_write_bytes
+from sphkit.contract.scene import SceneSetup, StateView
+from sphkit.numerics.state import Column
+from sphkit.numerics.timestep import TimestepControl
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class Watchdog:
     dt_collapse
         Stop when the adaptive step falls below this fraction of the first step.
     energy_growth
-        Stop when the total energy (:mod:`sphkit.energy`) exceeds its initial value by
+        Stop when the total energy (:mod:`sphkit.engine.energy`) exceeds its initial value by
         more than this fraction of ``|E0|`` (checked at every time-series row and every
         :data:`ENERGY_CHECK_STEPS` steps); ``None`` turns the check off (a scene with
         energy input). ``|E0|`` is taken at least ``1e-9 M c0^2`` (a fluid at rest).
@@ -161,7 +161,7 @@ class RunOutcome:
     summary: dict[str, float] = field(default_factory=dict)
     #: Seconds the run spent compiling (or loading compiled code) inside its loop: the
     #: first run of a scheme in a process compiles what start-up did not (the integrator's
-    #: step, the time step, the metrics), a re-run loads it (:func:`sphkit.jit.jit_seconds`).
+    #: step, the time step, the metrics), a re-run loads it (:func:`sphkit.contract.jit.jit_seconds`).
     compile_time: float = 0.0
 
 
@@ -331,7 +331,7 @@ class Simulation:
         self._approach = b.approach
 
     def _threads(self, pairs: int | None = None) -> AbstractContextManager[None]:
-        """This simulation's loops on one thread below ``sphkit.jit.PARALLEL_FROM_PAIRS`` listed
+        """This simulation's loops on one thread below ``sphkit.contract.jit.PARALLEL_FROM_PAIRS`` listed
         pairs, wherever they are called from (a run, a first evaluation, the energy balance, a
         hand step): a small case then compiles and runs only the serial versions."""
         return threads_for_pairs(self._listed_pairs() if pairs is None else pairs)
@@ -399,7 +399,7 @@ class Simulation:
 
     def energy_balance(self) -> float:
         """The relative energy residual of the scheme's inviscid rates on a perturbed copy of
-        the current state (:func:`sphkit.energy.energy_balance`)."""
+        the current state (:func:`sphkit.engine.energy.energy_balance`)."""
         b = self._buffers(np.zeros_like(self.system.R), self.system.t)
         with self._threads(int(b.indices.size)):
             return energy_balance(self.pipeline, self.parts, b, self.setup.rho0, self.setup.walls is not None, self.setup.periods)

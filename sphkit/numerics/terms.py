@@ -9,7 +9,7 @@ component pays nothing for it (a positive zero could not be folded away, since
 ``-0.0 + 0.0`` is ``+0.0``).
 
 Every pair term takes the arguments ``(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)``
-(see :mod:`sphkit.components`).
+(see :mod:`sphkit.contract.components`).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from typing import Protocol
 
 import numpy as np
 
-from sphkit.components import IsWall, ScalarPairTerm, ScalarPairTermBoth, VectorPairTerm, VectorPairTermBoth
-from sphkit.jit import njit
-from sphkit.kernel_eval import as_compiled
+from sphkit.contract.components import IsWall, ScalarPairTerm, ScalarPairTermBoth, VectorPairTerm, VectorPairTermBoth
+from sphkit.contract.jit import njit
+from sphkit.numerics.kernel_eval import as_compiled
 
 
 class StressTerm(Protocol):
@@ -172,7 +172,7 @@ def fluid_pairs_only(term: VectorPairTerm, is_wall: IsWall) -> VectorPairTerm:
 
 # -- two-sided pair terms: a pair's contributions to both of its ends ---------------------------
 #
-# A loop that visits every pair once (:mod:`sphkit.pairloop`) needs each term seen from
+# A loop that visits every pair once (:mod:`sphkit.numerics.pairloop`) needs each term seen from
 # ``i`` and from ``j``: ``pair(i, j, P, rx, ry, rz, r, h, wi, gx, gy, gz, wj, hx, hy, hz)``
 # returns the term's value for ``i`` (with the kernel value ``wi`` and gradient ``g``
 # the formulation passes for ``i``) followed by its value for ``j`` (``wj``, ``hg``),

@@ -6,7 +6,7 @@ snapshots) and writes ``report.md`` and ``figures/*.png``. It runs nothing, so
 ``sphkit report DIR`` regenerates a report at any time.
 
 Cases are grouped by *layout* (their scene and run sweep values, seeds set aside:
-the seeds of a layout are repetitions, see :mod:`sphkit.verdicts`). Within a layout
+the seeds of a layout are repetitions, see :mod:`sphkit.results.verdicts`). Within a layout
 the variants are compared: their ranking by the scene's primary error (and whether
 it survives the alternative measures), the mean and spread over seeds of every error
 at every output time, and the fraction of seeds in which one variant beats another.
@@ -20,7 +20,7 @@ accounting (series ``E_drift``; summary ``E_drift_end``, ``E_drift_max``,
 ``energy_balance``), the section "Energy" shows the drift of every case and the
 energy-balance residual of every variant. When the study sweeps the resolution, the section
 "Convergence with resolution" gives the observed and fitted orders of every error measure
-per variant (:mod:`sphkit.convergence`). Every report ends with speed against error.
+per variant (:mod:`sphkit.results.convergence`). Every report ends with speed against error.
 
 The rules given to :func:`write_report` are stored in ``report_settings.json`` beside
 the report, so that ``sphkit report DIR`` decides the same rules again.
@@ -41,14 +41,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from sphkit import convergence, pareto
-from sphkit.output import OutputError, atomic_write_bytes, atomic_write_text, read_json, read_table, read_vtu, write_json
-from sphkit.registry import Registry
+from sphkit.results import convergence, pareto
+from sphkit.contract.output import OutputError, atomic_write_bytes, atomic_write_text, read_json, read_table, read_vtu, write_json
+from sphkit.contract.registry import Registry
 from sphkit.run.casedir import CaseResult, collect_results
-from sphkit.scene import ReportHints
+from sphkit.contract.scene import ReportHints
 from sphkit.study import ComponentSpec, instantiate, read_yaml
 from sphkit.study.model import ClaimRule
-from sphkit.verdicts import Spread, by_layout, decide, format_time, layout_label, rule_statement, seed_of, seed_statistics, value_at, win_fractions
+from sphkit.results.verdicts import Spread, by_layout, decide, format_time, layout_label, rule_statement, seed_of, seed_statistics, value_at, win_fractions
 
 STATUS_MARK = {"completed": "", "unstable": " (unstable)", "stopped": " (stopped)", "failed": " (failed)"}
 SETTINGS_FILE = "report_settings.json"
@@ -152,7 +152,7 @@ def write_report(
     ``claim`` is the study's ``report.claim`` rules (:class:`~sphkit.study.model.ClaimRule`
     or their mappings); ``None`` decides the rules stored by the last report of ``root``.
     ``reference_points`` is the study's ``report.reference_points`` (a CSV file of another
-    code's runs, :func:`sphkit.pareto.read_reference_points`), stored the same way.
+    code's runs, :func:`sphkit.results.pareto.read_reference_points`), stored the same way.
 
     Raises
     ------
@@ -250,7 +250,7 @@ def _write_report(
     caption, fig = _figure_speed(cases, primary, figdir / "speed_vs_error.png")
     if fig is not None:
         lines += ["", f"![{caption}](figures/{fig.name})", "", f"*{caption}*"]
-    # -- the cheapest scheme for a given error (sphkit.pareto) --------------------------
+    # -- the cheapest scheme for a given error (sphkit.results.pareto) --------------------------
     if primary:
         rows = [{"variant": c.result.variant, "group": _layout_kind(c), "particles": c.result.n_particles, "case": c.result.case_id,
                  "wall_time": c.result.wall_time, **{m: _final_error(c, m) for m in (primary, *alternatives)}} for c in cases]

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sphkit.errors import SphkitError
+from sphkit.contract.errors import SphkitError
 
 #: The error tolerances of the cheapest-variant table (1 %, 0.5 %, 0.1 %).
 TOLERANCES: tuple[float, ...] = (0.01, 0.005, 0.001)

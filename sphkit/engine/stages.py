@@ -2,7 +2,7 @@
 
 Each builder returns a :class:`Stage` (one compiled loop of a rate evaluation)
 or a :class:`PostStep` (an operation on the state after a step); the assembly
-(:mod:`sphkit.assembly`) decides which are needed and passes the fields each
+(:mod:`sphkit.engine.assembly`) decides which are needed and passes the fields each
 one reads and writes, from the components' declarations.
 """
 
@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.chain import KernelChain, make_moment_pass
-from sphkit.components import (
+from sphkit.numerics.chain import KernelChain, make_moment_pass
+from sphkit.contract.components import (
     EquationOfState,
     ForceBoundary,
     Formulation,
@@ -28,12 +28,12 @@ from sphkit.components import (
     StressViscosity,
     VelocityFilter,
 )
-from sphkit.context import CompileContext, FormulationContext
-from sphkit.errors import ConfigError, Problem
-from sphkit.formloop import SchemeTerms, formulation_loop
-from sphkit.jit import njit, njit_parallel, njit_particles, prange
-from sphkit.kernel_eval import as_compiled
-from sphkit.terms import sum_vector_terms
+from sphkit.contract.context import CompileContext, FormulationContext
+from sphkit.contract.errors import ConfigError, Problem
+from sphkit.engine.formloop import SchemeTerms, formulation_loop
+from sphkit.contract.jit import njit, njit_parallel, njit_particles, prange
+from sphkit.numerics.kernel_eval import as_compiled
+from sphkit.numerics.terms import sum_vector_terms
 
 Names = tuple[str, ...]
 
@@ -77,7 +77,7 @@ class Stage:
     scope: str = "all"
     #: Fields it adds to (after the stage that sets them), e.g. a body force to ``dv/dt``.
     adds_to: Names = ()
-    #: Set by the ordering (:func:`sphkit.stageorder.order_stages`): the earlier stages
+    #: Set by the ordering (:func:`sphkit.engine.stageorder.order_stages`): the earlier stages
     #: this one waits for, by their 1-based place in the pipeline, with the fields why.
     after: tuple[tuple[int, Names], ...] = ()
 
@@ -148,7 +148,7 @@ def wall_state_stage(
     boundary: ParticleBoundary, eos: EquationOfState, ctx: CompileContext, gravity: np.ndarray, reads: Names, writes: Names
 ) -> Stage | None:
     """The boundary's update of the wall particles from their fluid neighbours
-    (:meth:`sphkit.components.ParticleBoundary.compile_wall_state`), or ``None`` when it has none."""
+    (:meth:`sphkit.contract.components.ParticleBoundary.compile_wall_state`), or ``None`` when it has none."""
     g = (float(gravity[0]), float(gravity[1]), float(gravity[2]))
     update = boundary.compile_wall_state(ctx, g, eos_state(eos, ctx.rho0))
     if update is None:
@@ -184,8 +184,8 @@ def moment_pass_stage(
     corrections: Sequence[KernelCorrection], ctx: CompileContext, gradv: bool, reads: Names, writes: Names
 ) -> Stage:
     """The kernel corrections (and, with ``gradv``, the velocity gradient) in one pass
-    from the plain kernel's moments (:func:`sphkit.chain.make_moment_pass`): for a chain
-    of :class:`sphkit.chain.MomentCorrection` s, in place of their pre-passes and of
+    from the plain kernel's moments (:func:`sphkit.numerics.chain.make_moment_pass`): for a chain
+    of :class:`sphkit.numerics.chain.MomentCorrection` s, in place of their pre-passes and of
     :func:`gradient_stage`."""
     moment_pass = make_moment_pass(
         ctx.chain, ctx.separation, ctx.off("m"), ctx.off("rho"), ctx.off("v"), ctx.off("gradv") if gradv else None
@@ -307,7 +307,7 @@ def formulation_stage(
             [
                 Problem(
                     f"formulation {formulation.name!r}: compile(ctx) returned {type(physics).__name__}, not "
-                    "sphkit.components.Physics (a formulation gives its pair physics and the framework builds the "
+                    "sphkit.contract.components.Physics (a formulation gives its pair physics and the framework builds the "
                     "loop; see docs/plugin-guide.md, 'A formulation')",
                     path=("scheme", "formulation"),
                 )

@@ -1,6 +1,6 @@
 """The order of a rate evaluation's stages, from the fields each stage reads and writes.
 
-The assembly proposes the stages a scheme needs (:mod:`sphkit.assembly`); this module
+The assembly proposes the stages a scheme needs (:mod:`sphkit.engine.assembly`); this module
 orders them so that every stage runs after the stages whose results it reads. What a
 stage does with a field is one of four things:
 
@@ -33,8 +33,8 @@ import heapq
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
-from sphkit.errors import ConfigError, Problem
-from sphkit.stages import Stage
+from sphkit.contract.errors import ConfigError, Problem
+from sphkit.engine.stages import Stage
 
 
 def _outputs(stage: Stage) -> set[str]:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import pluggy
 
 if TYPE_CHECKING:
-    from sphkit.registry import Registry
+    from sphkit.contract.registry import Registry
 
 PROJECT_NAME = "sphkit"
 
@@ -35,7 +35,7 @@ def sphkit_register(registry: Registry) -> None:
     Called once per plugin when a registry is built. Call
     ``registry.add(ComponentClass)`` for every component the plugin provides.
     A component whose name is already taken in its category raises
-    :class:`sphkit.errors.DuplicateComponentError` naming both providers.
+    :class:`sphkit.contract.errors.DuplicateComponentError` naming both providers.
 
     Parameters
     ----------

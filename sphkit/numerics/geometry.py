@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.jit import njit
+from sphkit.contract.jit import njit
 
 
 def make_separation(dim: int, x_offset: int, periods: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Any:

@@ -1,7 +1,7 @@
 """Sharing the cores with other processes: fewer threads while others are busy.
 
 sphkit's compiled loops run on libgomp's OpenMP threads, which by default spin for a
-while after each parallel region before they sleep (see :data:`sphkit.jit.WAIT_POLICY`).
+while after each parallel region before they sleep (see :data:`sphkit.contract.jit.WAIT_POLICY`).
 On an idle machine that is what makes a step fast: a step runs several short parallel
 regions, and waking a sleeping worker costs 70-130 us on this 2-core machine, as much as
 the region's work at 5,000 particles (``benchmarks/bench_regions.py``). On a busy machine

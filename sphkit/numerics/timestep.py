@@ -21,7 +21,7 @@ with ``ramp_steps = N`` (PySPH's ``n_damp``, 50 in its examples), scales the fir
 ``N`` steps ``k = 0, 1, ...`` by ``(sin(pi (k + 1)/N - pi/2) + 1)/2``. As in PySPH, the
 pair signal is that of the last rate evaluation (the midpoint of the previous step with
 the midpoint rule), measured in the formulation's pair loop when it is built with
-:func:`sphkit.pairloop.pairwise_loop` (the built-ins); for other formulations a pass
+:func:`sphkit.numerics.pairloop.pairwise_loop` (the built-ins); for other formulations a pass
 over the pairs measures it at the step's start.
 """
 
@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sphkit.jit import njit_parallel, njit_particles, prange
-from sphkit.state import Layout
+from sphkit.contract.jit import njit_parallel, njit_particles, prange
+from sphkit.numerics.state import Layout
 
 
 @dataclass(frozen=True)

@@ -58,9 +58,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sphkit.errors import SphkitError
-from sphkit.output import read_table
-from sphkit.verdicts import SEED_KEY, format_time
+from sphkit.contract.errors import SphkitError
+from sphkit.contract.output import read_table
+from sphkit.results.verdicts import SEED_KEY, format_time
 
 if TYPE_CHECKING:
     from sphkit.run.casedir import CaseResult
@@ -832,7 +832,7 @@ def self_convergence(
 
 
 def read_series(result: CaseResult) -> Any | None:
-    """A case's ``series.csv`` as a DataFrame (:func:`sphkit.output.read_table`);
+    """A case's ``series.csv`` as a DataFrame (:func:`sphkit.contract.output.read_table`);
     ``None`` when it has none or it cannot be read."""
     path = Path(result.directory) / "series.csv"
     if not path.is_file():

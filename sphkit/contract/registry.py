@@ -24,9 +24,9 @@ from typing import Any, TypeVar
 import pluggy
 from pydantic import BaseModel, ValidationError
 
-from sphkit import hookspecs
-from sphkit.components import CATEGORIES, NAME_PATTERN, Component, ParamsModel
-from sphkit.errors import DuplicateComponentError, RegistryError, SphkitError, UnknownComponentError, printable
+from sphkit.contract import hookspecs
+from sphkit.contract.components import CATEGORIES, NAME_PATTERN, Component, ParamsModel
+from sphkit.contract.errors import DuplicateComponentError, RegistryError, SphkitError, UnknownComponentError, printable
 
 ENTRY_POINT_GROUP = "sphkit"
 #: Comma-separated entry-point names (or distribution names) not to load.
@@ -271,7 +271,7 @@ def _entry_point_label(ep: EntryPoint) -> str:
 
 def import_plugin_modules(names: Iterable[str], where: str = "") -> list[Any]:
     """Import the modules ``names`` to load as plugins (``sphkit -p MODULE``, a worker's
-    plugins); a module that fails to import is a :class:`~sphkit.errors.SphkitError` naming
+    plugins); a module that fails to import is a :class:`~sphkit.contract.errors.SphkitError` naming
     it (``where`` says who was importing, e.g. "the worker")."""
     modules = []
     for name in names:

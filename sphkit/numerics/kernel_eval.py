@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from sphkit.components import Kernel, KernelFunction, KernelValueAndGradient, ShapeFunction
-from sphkit.errors import ConfigError, Problem
-from sphkit.jit import ThreadedLoop, njit, njit_parallel, prange
+from sphkit.contract.components import Kernel, KernelFunction, KernelValueAndGradient, ShapeFunction
+from sphkit.contract.errors import ConfigError, Problem
+from sphkit.contract.jit import ThreadedLoop, njit, njit_parallel, prange
 
 #: ``f(x, h, out) -> None``: a kernel evaluated on an array of pairs (``x`` distances ``[n]``
 #: into ``out [n]``, or separations ``[n, dim]`` into gradients ``[n, dim]``).
@@ -25,8 +25,8 @@ ArrayFunction = Callable[[np.ndarray, float, np.ndarray], None]
 
 
 def as_compiled(func: Callable[..., Any]) -> Any:
-    """Return ``func`` compiled with :func:`sphkit.jit.njit` unless it already is (a numba
-    dispatcher, or a :class:`~sphkit.jit.ThreadedLoop` from :func:`~sphkit.jit.njit_parallel`)."""
+    """Return ``func`` compiled with :func:`sphkit.contract.jit.njit` unless it already is (a numba
+    dispatcher, or a :class:`~sphkit.contract.jit.ThreadedLoop` from :func:`~sphkit.contract.jit.njit_parallel`)."""
     return func if isinstance(func, CPUDispatcher | ThreadedLoop) else njit(func)
 
 

@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.errors import ConfigError, NumericalError, Problem
-from sphkit.jit import njit, njit_parallel, njit_particles, prange, threads_for
+from sphkit.contract.errors import ConfigError, NumericalError, Problem
+from sphkit.contract.jit import njit, njit_parallel, njit_particles, prange, threads_for
 
 __all__ = [
     "Box",

@@ -42,13 +42,13 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import KernelCorrection
-from sphkit.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
-from sphkit.kernel_eval import CompiledKernel, as_compiled
+from sphkit.contract.components import KernelCorrection
+from sphkit.contract.jit import PARTICLE_LOOPS_PARALLEL_FROM, njit, njit_parallel, prange
+from sphkit.numerics.kernel_eval import CompiledKernel, as_compiled
 
 
 class MomentCorrection:
-    """A mix-in for a :class:`~sphkit.components.KernelCorrection` whose pre-pass can be
+    """A mix-in for a :class:`~sphkit.contract.components.KernelCorrection` whose pre-pass can be
     fused with the others' (see the module).
 
     Promise, checked by the conformance kit's comparison with the generic chain:
@@ -118,7 +118,7 @@ def build_chain(
     """Compose ``kernel`` with ``corrections`` (in order) into a :class:`KernelChain`.
 
     ``separation`` is the scheme's compiled pair separation
-    (:func:`sphkit.geometry.make_separation`); the offsets say where masses and
+    (:func:`sphkit.numerics.geometry.make_separation`); the offsets say where masses and
     densities sit in the packed particle array, for the pre-passes (which weigh
     neighbours by ``m_j / rho_j``).
     """

@@ -11,15 +11,15 @@ reads neighbours' ``vstar`` (otherwise the filter is summed inside the
 formulation's loop), no body-force stage when there is no body force.
 
 The reads and writes of every stage are the declarations of its components
-(:meth:`sphkit.components.Component.fields`), and the order of the stages follows from
-them (:mod:`sphkit.stageorder`: a stage runs after those whose results it reads; a body
+(:meth:`sphkit.contract.components.Component.fields`), and the order of the stages follows from
+them (:mod:`sphkit.engine.stageorder`: a stage runs after those whose results it reads; a body
 force adds to the rate the formulation sets; a wall treatment overrides the walls' values
 last). For the built-in components it comes out as::
 
     eos → wall state (a boundary that sets it) → kernel-correction pre-passes → velocity filter → velocity gradient
         → viscous stress → summation density (a formulation that asks for it)
         → formulation (its pair physics with the scheme's pair terms, in a loop built by
-          :mod:`sphkit.formloop`) → body forces → wall forces → fixed wall particles
+          :mod:`sphkit.engine.formloop`) → body forces → wall forces → fixed wall particles
 
 and ``sphkit study explain`` shows what each stage touches and which stages it waits for.
 """
@@ -32,9 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from sphkit import stages as core
-from sphkit.chain import build_chain
-from sphkit.components import (
+from sphkit.engine import stages as core
+from sphkit.numerics.chain import build_chain
+from sphkit.contract.components import (
     STANDARD_FIELDS,
     BodyForce,
     Boundary,
@@ -58,15 +58,15 @@ from sphkit.components import (
     Viscosity,
     rate,
 )
-from sphkit.context import CompileContext, FormulationContext
-from sphkit.errors import ConfigError, Problem
-from sphkit.geometry import make_separation
-from sphkit.kernel_eval import CompiledKernel, as_compiled
-from sphkit.stageorder import order_stages
-from sphkit.stages import Buffers, PostStep, Stage
-from sphkit.state import Layout
-from sphkit.formloop import SchemeTerms, gradient_of
-from sphkit.terms import (
+from sphkit.contract.context import CompileContext, FormulationContext
+from sphkit.contract.errors import ConfigError, Problem
+from sphkit.numerics.geometry import make_separation
+from sphkit.numerics.kernel_eval import CompiledKernel, as_compiled
+from sphkit.engine.stageorder import order_stages
+from sphkit.engine.stages import Buffers, PostStep, Stage
+from sphkit.numerics.state import Layout
+from sphkit.engine.formloop import SchemeTerms, gradient_of
+from sphkit.numerics.terms import (
     both_ends_scalar,
     both_ends_stress,
     both_ends_vector,
@@ -208,7 +208,9 @@ class _Kinds:
     boundary: Boundary | None
 
 
-def _sort(parts: SchemeParts, walls: bool) -> _Kinds:
+def check_parts(parts: SchemeParts, walls: bool) -> _Kinds:
+    """The scheme's corrections by kind and its wall treatment, or a :class:`ConfigError`
+    naming what cannot be assembled (what ``study validate`` asks before ``run`` would)."""
     kinds = _Kinds(
         kernel=[c for c in parts.corrections if isinstance(c, KernelCorrection)],
         filters=[c for c in parts.corrections if isinstance(c, VelocityFilter)],
@@ -269,7 +271,7 @@ def _assemble(
     approach: bool = False,
     loop: str = "pairs",
 ) -> Pipeline:
-    kinds = _sort(parts, walls)
+    kinds = check_parts(parts, walls)
     visc = parts.viscosity
     wall_particles = isinstance(kinds.boundary, ParticleBoundary)
     # components whose fields enter the pipeline, with the fields they declare
@@ -354,7 +356,7 @@ def _assemble(
 
 class _Proposal:
     """The stages a variant needs, each with the fields its components declare, and what
-    is left out and why; :func:`sphkit.stageorder.order_stages` then orders them."""
+    is left out and why; :func:`sphkit.engine.stageorder.order_stages` then orders them."""
 
     def __init__(
         self, parts: SchemeParts, kinds: _Kinds, declared: dict[int, Fields], ctx: FormulationContext, layout: Layout, gravity: np.ndarray

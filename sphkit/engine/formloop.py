@@ -1,14 +1,14 @@
 """The loop a formulation runs in: built by the framework from the formulation's pair physics.
 
 A formulation gives its pair body, per-particle ``prepare``/``finish`` and the pair
-gradients of its equations (:class:`sphkit.components.Physics`,
-:class:`sphkit.components.Equations`); the scheme's other pair terms (pair viscosity,
+gradients of its equations (:class:`sphkit.contract.components.Physics`,
+:class:`sphkit.contract.components.Equations`); the scheme's other pair terms (pair viscosity,
 viscous stress, density terms, velocity filters summed in the loop) come from the
 assembly as :class:`SchemeTerms`. :func:`formulation_loop` joins them into one compiled
 loop:
 
 - ``mode="pairs"``: every pair ``i <= j`` once, its contributions added to both ends
-  (:func:`sphkit.pairloop.pairwise_loop`), with the terms' two-sided forms;
+  (:func:`sphkit.numerics.pairloop.pairwise_loop`), with the terms' two-sided forms;
 - ``mode="gather"``: every particle sums over all its neighbours, with the one-sided
   terms (the reference the conformance kit holds the pair-once loop to).
 
@@ -26,12 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.components import Equations, Physics
-from sphkit.context import FormulationContext, Pair
-from sphkit.jit import njit, njit_parallel, prange
-from sphkit.kernel_eval import as_compiled
-from sphkit.pairloop import approach_signal, pairwise_loop, prepare_pass
-from sphkit.terms import no_scalar_pair, no_scalar_term, no_stress_pair, no_stress_term, no_vector_pair, no_vector_term
+from sphkit.contract.components import Equations, Physics
+from sphkit.contract.context import FormulationContext, Pair
+from sphkit.contract.jit import njit, njit_parallel, prange
+from sphkit.numerics.kernel_eval import as_compiled
+from sphkit.numerics.pairloop import approach_signal, pairwise_loop, prepare_pass
+from sphkit.numerics.terms import no_scalar_pair, no_scalar_term, no_stress_pair, no_stress_term, no_vector_pair, no_vector_term
 
 #: A pair gradient seen from both ends, ``(cx, cy, cz, ex, ey, ez)``.
 Vec6 = tuple[float, float, float, float, float, float]
@@ -47,7 +47,7 @@ class SchemeTerms:
     ``momentum(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz) -> (ax, ay, az)``,
     ``stress(i, j, P, ci, cj, gx, gy, gz) -> (sx, sy, sz)``,
     ``continuity(...) -> float`` and ``advection(...) -> (dx, dy, dz)`` are one-sided;
-    the ``*_pair`` forms give both ends (:mod:`sphkit.terms`).
+    the ``*_pair`` forms give both ends (:mod:`sphkit.numerics.terms`).
     """
 
     momentum: Any = None
@@ -64,7 +64,7 @@ class SchemeTerms:
 
 def gradient_of(choice: str) -> Any:
     """``gradient(q) -> (cx, cy, cz, ex, ey, ez)``: the pair gradient ``choice`` (a
-    :data:`sphkit.components.PairGradient`) seen from ``i`` and from ``j``."""
+    :data:`sphkit.contract.components.PairGradient`) seen from ``i`` and from ``j``."""
     if choice == "evaluation_point":
 
         @njit(inline="always")
@@ -205,7 +205,7 @@ def formulation_loop(
     fields in ``unchanged``. It returns PySPH's time-step signal when ``ctx.approach``
     asks for it (0 otherwise)."""
     if not isinstance(physics, Physics):
-        raise TypeError(f"a formulation's compile(ctx) returns sphkit.components.Physics, not {type(physics).__name__}")
+        raise TypeError(f"a formulation's compile(ctx) returns sphkit.contract.components.Physics, not {type(physics).__name__}")
     eq: Equations = ctx.equations
     dim = ctx.dim
     width = eq.width(dim)
