@@ -6,7 +6,10 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-TIMING_COLUMNS = {"wall_time_s", "startup_s", "particle_steps_per_s"}
+from sphkit.run.casedir import TIMING_COLUMNS as _TIMING
+
+#: The summary's timing columns (they differ from run to run; the rest must not).
+TIMING_COLUMNS = set(_TIMING)
 
 
 def tiny_study(name: str = "tiny", t_end: float = 4.0e-4, sweep: str | None = "[0.2, 0.3]", extra: str = "") -> str:

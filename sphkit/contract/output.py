@@ -4,13 +4,13 @@ and the readers of the tables (pandas) and snapshots (meshio).
 Every file is written to a temporary name in the same directory and renamed
 into place, so a killed run never leaves a half-written file under its final
 name. Snapshots are VTK XML unstructured grids (``.vtu``, one vertex cell per
-particle, binary base64 data) collected in a ``.pvd`` file, which ParaView
-opens as a time series.
+particle, its time as the field datum ``TimeValue``, the arrays compressed by zlib and
+appended raw) collected in a ``.pvd`` file, which ParaView opens as a time series.
 
 What is written by hand and what by a library: tables are written by the standard
 library's :mod:`csv` (floats by ``repr``, so they read back exactly) and read by
 pandas (:func:`read_table`); snapshots are read by meshio (:func:`read_vtu`,
-:func:`read_mesh`), which reads any ``.vtu``. The ``.vtu`` writer stays our own (60
+:func:`read_mesh`), which reads any ``.vtu``. The ``.vtu`` writer stays our own (80
 lines, checked against meshio as an independent reader in ``tests/test_vtu.py``):
 meshio writes only to a path, not through the atomic write every result file takes,
 and it has no ``.pvd`` collection writer.
@@ -18,14 +18,15 @@ and it has no ``.pvd`` collection writer.
 
 from __future__ import annotations
 
-import base64
 import csv
 import errno
 import io
 import json
 import math
 import os
+import re
 import tempfile
+import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -202,31 +203,67 @@ def _is_number(text: str) -> bool:
 _VTK_TYPES = {np.dtype(np.float64): "Float64", np.dtype(np.float32): "Float32", np.dtype(np.int64): "Int64", np.dtype(np.int32): "Int32", np.dtype(np.uint8): "UInt8"}
 
 
-def _data_array(name: str, values: np.ndarray, components: int) -> str:
-    values = np.ascontiguousarray(values)
-    raw = values.tobytes()
-    header = np.array([len(raw)], dtype=np.uint64).tobytes()
-    payload = base64.b64encode(header).decode() + base64.b64encode(raw).decode()
-    ncomp = f' NumberOfComponents="{components}"' if components > 1 else ""
-    return (
-        f'        <DataArray type="{_VTK_TYPES[values.dtype]}" Name="{name}"{ncomp} format="binary">'
-        f"{payload}</DataArray>\n"
-    )
+class _Appended:
+    """The arrays of one ``.vtu``, each a zlib-compressed block appended raw after the XML.
+
+    A block is VTK's compression header (``header_type="UInt64"``: the number of blocks, 1;
+    the uncompressed size of a block; that of a partial last block, 0 as there is none; the
+    compressed size of each block) followed by the compressed bytes; a ``DataArray`` tag names
+    its block by its ``offset``, counted in bytes from just after the ``_`` that opens the
+    appended data.
+
+    The blocks are laid out in the reverse order of their tags (the format allows any order).
+    meshio (5.3) reads raw appended data by rewriting each tag's offset into a base64 string it
+    builds and then looking up the next block's tag by its offset, first match in the file: in
+    the tags' own order a rewritten offset can equal a later block's and take its place (the
+    velocity read as the pressure); in reverse order every tag still to be read comes first.
+    """
+
+    _MARK = "\x00"  # placeholder around a block's number in a tag (no XML text holds it)
+
+    def __init__(self) -> None:
+        self.blocks: list[bytes] = []
+
+    def array(self, name: str, values: np.ndarray, components: int, indent: int = 8, tuples: int | None = None) -> str:
+        raw = np.ascontiguousarray(values).tobytes()
+        packed = zlib.compress(raw)
+        self.blocks.append(np.array([1, len(raw), 0, len(packed)], dtype="<u8").tobytes() + packed)
+        ncomp = f' NumberOfComponents="{components}"' if components > 1 else ""
+        ntuples = f' NumberOfTuples="{tuples}"' if tuples is not None else ""
+        vtk_type = _VTK_TYPES[np.asarray(values).dtype]
+        mark = f"{self._MARK}{len(self.blocks) - 1}{self._MARK}"
+        return f'{" " * indent}<DataArray type="{vtk_type}" Name="{name}"{ncomp}{ntuples} format="appended" offset="{mark}"/>\n'
+
+    def join(self, xml: str) -> bytes:
+        """``xml`` with every tag's offset filled in, followed by the blocks."""
+        offsets, at = [0] * len(self.blocks), 0
+        for k in reversed(range(len(self.blocks))):
+            offsets[k], at = at, at + len(self.blocks[k])
+        xml = re.sub(f"{self._MARK}(\\d+){self._MARK}", lambda m: str(offsets[int(m.group(1))]), xml)
+        return xml.encode() + b"".join(reversed(self.blocks))
 
 
-def write_vtu(path: Path, points: np.ndarray, point_data: Mapping[str, np.ndarray]) -> None:
-    """Write particles as a VTK XML unstructured grid of vertex cells.
+def write_vtu(path: Path, points: np.ndarray, point_data: Mapping[str, np.ndarray], *, time: float) -> None:
+    """Write particles at ``time`` as a VTK XML unstructured grid of vertex cells.
 
     ``points`` is ``[n, dim]`` (padded to 3D); each ``point_data`` array is ``[n]``
-    or ``[n, k]`` (vectors of a 2D run are padded to 3 components).
+    or ``[n, k]`` (vectors of a 2D run are padded to 3 components). ``time`` is the
+    field datum ``TimeValue`` (what ParaView shows for a file opened on its own). The
+    arrays are compressed (zlib) and appended raw after the XML, in the layout of VTK's
+    own writer (``encoding="raw"``, see :class:`_Appended`), which ParaView and meshio read.
     """
     n, dim = points.shape
     pts = np.zeros((n, 3))
     pts[:, :dim] = points
+    data = _Appended()
     parts = [
         '<?xml version="1.0"?>\n',
-        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">\n',
+        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64" '
+        'compressor="vtkZLibDataCompressor">\n',
         "  <UnstructuredGrid>\n",
+        "    <FieldData>\n",
+        data.array("TimeValue", np.array([time], dtype=np.float64), 1, indent=6, tuples=1),
+        "    </FieldData>\n",
         f'    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">\n',
         "      <PointData>\n",
     ]
@@ -239,22 +276,23 @@ def write_vtu(path: Path, points: np.ndarray, point_data: Mapping[str, np.ndarra
         comps = 1 if arr.ndim == 1 else arr.shape[1]
         if arr.dtype not in _VTK_TYPES:
             arr = arr.astype(np.float64)
-        parts.append(_data_array(name, arr, comps))
+        parts.append(data.array(name, arr, comps))
     parts += [
         "      </PointData>\n",
         "      <Points>\n",
-        _data_array("Points", pts, 3),
+        data.array("Points", pts, 3),
         "      </Points>\n",
         "      <Cells>\n",
-        _data_array("connectivity", np.arange(n, dtype=np.int64), 1),
-        _data_array("offsets", np.arange(1, n + 1, dtype=np.int64), 1),
-        _data_array("types", np.full(n, 1, dtype=np.uint8), 1),  # VTK_VERTEX
+        data.array("connectivity", np.arange(n, dtype=np.int64), 1),
+        data.array("offsets", np.arange(1, n + 1, dtype=np.int64), 1),
+        data.array("types", np.full(n, 1, dtype=np.uint8), 1),  # VTK_VERTEX
         "      </Cells>\n",
         "    </Piece>\n",
         "  </UnstructuredGrid>\n",
-        "</VTKFile>\n",
+        '  <AppendedData encoding="raw">\n   _',
     ]
-    atomic_write_text(path, "".join(parts))
+    # the newline after the data ends it for readers that look for one (meshio)
+    atomic_write_bytes(path, data.join("".join(parts)) + b"\n  </AppendedData>\n</VTKFile>\n")
 
 
 def write_pvd(path: Path, entries: Iterable[tuple[float, str]]) -> None:

@@ -71,7 +71,7 @@ class Configuration:
     completed
         How many of them completed with a finite error and cost.
     cost
-        Mean wall time of the completed cases [s].
+        Mean stepping time of the completed cases [s] (wall time less compilation).
     error_mean
         Mean ``|error|`` over the completed cases.
     error_worst
@@ -179,8 +179,8 @@ def table(configs: Sequence[Configuration], error_name: str, tolerances: Sequenc
     """Markdown lines: for each tolerance, the cheapest configuration that reaches it on
     every seed (the ranking), and the cheapest by the mean over its seeds (the alternative)."""
     lines = [
-        f"| to reach \\|{error_name}\\| below | cheapest on every seed | layout | particles | seeds | mean wall time [s] "
-        f"| worst \\|{error_name}\\| | cheapest by the mean over seeds | mean wall time [s] | mean \\|{error_name}\\| |",
+        f"| to reach \\|{error_name}\\| below | cheapest on every seed | layout | particles | seeds | mean stepping time [s] "
+        f"| worst \\|{error_name}\\| | cheapest by the mean over seeds | mean stepping time [s] | mean \\|{error_name}\\| |",
         "|---:|---|---|---:|---:|---:|---:|---|---:|---:|",
     ]
     for tol in tolerances:
@@ -254,7 +254,7 @@ def figure(
             ax.plot([], [], markers.get(g, "o"), color="0.5", label=g)
     for tol in TOLERANCES:
         ax.axhline(tol, color="0.8", lw=0.8, ls="--")
-    ax.set_xlabel("wall time [s]")
+    ax.set_xlabel("stepping time [s] (compilation excluded)")
     ax.set_ylabel(f"|{error_name}|")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="best")
@@ -288,7 +288,7 @@ def section(
     configs = configurations(rows, error)
     fig = figure(pts, figure_path, error, references, title="error against cost")
     caption = (
-        f"The cheapest scheme for a given error: |{error}| against wall time for every completed case, "
+        f"The cheapest scheme for a given error: |{error}| against stepping time (wall time less compilation) for every completed case, "
         "colour by method, marker by layout; the line is the Pareto front of the cases (lower left is better)."
     )
     failed = [c for c in configs if not c.all_completed]
@@ -304,7 +304,7 @@ def section(
     ranked = [Point(c.method, c.group, c.particles, c.cost, c.error_worst) for c in configs if c.all_completed]
     best = front(ranked)
     if best:
-        lines += ["", "On the front (worst seed against mean wall time): " + "; ".join(
+        lines += ["", "On the front (worst seed against mean stepping time): " + "; ".join(
             f"{p.method} ({p.group}, {p.particles} particles, {p.cost:.3g} s, {_percent(p.error)})" for p in best) + "."]
     for alt in alternatives:
         alt_configs = configurations(rows, alt)
@@ -389,7 +389,7 @@ def reference_table(refs: Sequence[Point], error_name: str, configs: Sequence[Co
     """The reference points as a Markdown table, each with the cheapest configuration of
     ``configs`` whose worst seed is below its error (and that one's cost over its own)."""
     lines = [
-        f"| code | layout | particles | wall time [s] | \\|{error_name}\\| | cheapest configuration below that error | its mean wall time [s] | its time / the code's |",
+        f"| code | layout | particles | wall time [s] | \\|{error_name}\\| | cheapest configuration below that error | its mean stepping time [s] | its time / the code's |",
         "|---|---|---:|---:|---:|---|---:|---:|",
     ]
     for p in refs:

@@ -331,7 +331,7 @@ def _summary_table(cases: list[_Case], primary: str | None, alternatives: list[s
     summary_keys = sorted({k for c in cases for k in c.result.summary})
     if primary in summary_keys:
         err_keys = [k for k in err_keys if k != primary]
-    head = ["case", "variant", "status", "particles", "steps", "wall time [s]", "particle-steps/s"]
+    head = ["case", "variant", "status", "particles", "steps", "stepping time [s]", "particle-steps/s"]
     head += summary_keys
     for t in times:
         head += [f"{k} @ t={t}" for k in err_keys]
@@ -628,9 +628,16 @@ def _finite(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
+#: What the cost of a case is, said beside the speed table (the Pareto section after it uses the same cost).
+_COST_NOTE = (
+    "Cost is the stepping time: compilation and start-up are excluded (they are in summary.csv, "
+    "`startup_s` and `compile_s`), so a case costs the same whether it compiled first or ran warm."
+)
+
+
 def _speed_table(cases: list[_Case], primary: str | None) -> list[str]:
-    head = ["case", "variant", "particles", "wall time [s]", "particle-steps/s", f"|{primary}| at the last output" if primary else "status"]
-    out = [_row(head), "|" + "---|" * len(head)]
+    head = ["case", "variant", "particles", "stepping time [s]", "particle-steps/s", f"|{primary}| at the last output" if primary else "status"]
+    out = [_COST_NOTE, "", _row(head), "|" + "---|" * len(head)]
     for c in cases:
         r = c.result
         rate = r.n_particles * r.steps / r.wall_time if r.wall_time > 0 else 0.0
@@ -852,7 +859,7 @@ def _figure_speed(cases: list[_Case], primary: str | None, path: Path) -> tuple[
         ax1.loglog(n, max(err, 1e-16), "o", color=colour)
     for v, colour in colours.items():
         ax0.plot([], [], "o", color=colour, label=v)
-    ax0.set_xlabel("wall time [s]")
+    ax0.set_xlabel("stepping time [s] (compilation excluded)")
     ax1.set_xlabel("particles")
     for ax in (ax0, ax1):
         ax.set_ylabel(f"|{primary}| at the last output time")
@@ -860,4 +867,4 @@ def _figure_speed(cases: list[_Case], primary: str | None, path: Path) -> tuple[
     ax0.legend(fontsize=8)
     fig.tight_layout()
     _save_figure(fig, path)
-    return "Speed against error: every completed case's error against its wall time and particle count (lower left is better).", path
+    return "Speed against error: every completed case's error against its stepping time (compilation excluded) and particle count (lower left is better).", path

@@ -16,6 +16,7 @@ import numpy as np
 from sphkit.engine.assembly import SchemeParts
 from sphkit.contract.components import Metric
 from sphkit.contract.errors import SphkitError
+from sphkit.contract.jit import jit_seconds
 from sphkit.contract.output import MACHINE_FAULTS, OutputError, atomic_write_text, write_csv, write_json, write_pvd, write_vtu
 from sphkit.contract.registry import Registry
 from sphkit.run.casedir import (
@@ -126,6 +127,7 @@ def run_case(
         log.append(f"start-up (assembly, compilation, first evaluation): {result.startup_time:.2f} s")
         run = case.run
         plan = Checkpointing(checkpoint_file, float(run.checkpoint_interval)) if run.checkpoint_interval else None
+        jit0 = jit_seconds()
         if resumable:
             log.append(f"resumed from {checkpoint_file.name}")
             outcome = sim.resume(checkpoint_file, run.max_steps, run.max_wall_time, progress, plan)
@@ -157,7 +159,10 @@ def run_case(
         log.append(traceback.format_exc())
         _finish(result, log, case, registry, started, executor)
         return result
-    _record_outcome(result, outcome, log)
+    # what the run compiled outside its loop's clock (the first measurement of the metrics, the
+    # energy) is compilation too, not start-up nor stepping; a resumed run's outcome carries
+    # what its earlier part compiled, which this process did not
+    _record_outcome(result, outcome, log, max(outcome.compile_time, jit_seconds() - jit0))
     try:
         _write_results(result, outcome, sim, directory, snapshots)
     except OutputError as exc:
@@ -172,17 +177,18 @@ def run_case(
     return result
 
 
-def _record_outcome(result: CaseResult, outcome: RunOutcome, log: list[str]) -> None:
+def _record_outcome(result: CaseResult, outcome: RunOutcome, log: list[str], compile_time: float) -> None:
     result.status = outcome.status
     result.reason = outcome.reason
     result.steps = outcome.steps
     result.evaluations = outcome.evaluations
     result.wall_time = outcome.wall_time
+    result.compile_time = compile_time
     result.t_reached = outcome.t
     log.append(
         f"{outcome.status}{': ' + outcome.reason if outcome.reason else ''} at t = {outcome.t:.6g} s after "
         f"{outcome.steps} steps, {outcome.evaluations} evaluations, {outcome.neighbour_builds} neighbour builds, "
-        f"{outcome.wall_time:.2f} s"
+        f"{outcome.wall_time:.2f} s of stepping (and {compile_time:.2f} s of compilation after start-up, not counted)"
     )
 
 
@@ -202,10 +208,12 @@ def _write_results(result: CaseResult, outcome: RunOutcome, sim: Simulation, dir
     write_json(directory / "metrics.json", {"outputs": outputs, "summary": summary})
     if snapshots == "vtu":
         last_good = outcome.last_good if outcome.status != "completed" else None
-        _write_snapshots(directory / "snapshots", outcome.snapshots, last_good)
+        _write_snapshots(directory / "snapshots", outcome.snapshots, last_good, sim.h)
 
 
-def _write_snapshots(folder: Path, snaps: list[tuple[float, StateView]], last_good: StateView | None) -> None:
+def _write_snapshots(folder: Path, snaps: list[tuple[float, StateView]], last_good: StateView | None, h: float) -> None:
+    """One ``.vtu`` per output time (and the last good state of a run that failed), with
+    the smoothing length ``h`` per particle (what ParaView's SPH interpolators read)."""
     entries = []
     items = list(snaps)
     if last_good is not None and all(abs(t - last_good.t) > 0 for t, _ in snaps):
@@ -215,7 +223,16 @@ def _write_snapshots(folder: Path, snaps: list[tuple[float, StateView]], last_go
         write_vtu(
             folder / name,
             view.x,
-            {"velocity": view.v, "density": view.rho, "pressure": view.p, "mass": view.m, "id": np.arange(view.n, dtype=np.int64), **view.fields},
+            {
+                "velocity": view.v,
+                "density": view.rho,
+                "pressure": view.p,
+                "mass": view.m,
+                "h": np.full(view.n, h),
+                "id": np.arange(view.n, dtype=np.int64),
+                **view.fields,
+            },
+            time=t,
         )
         entries.append((t, name))
     write_pvd(folder / "case.pvd", entries)
@@ -238,8 +255,9 @@ def _finish(
             wall_time=result.wall_time,
             started=started or _dt.datetime.now(_dt.timezone.utc),
             executor=executor,
+            startup_time=result.startup_time,
+            compile_time=result.compile_time,
         )
-        record["startup_time_s"] = result.startup_time
         write_json(result.directory / PROVENANCE_FILE, record)
     write_status(result)
 

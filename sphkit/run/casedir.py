@@ -7,7 +7,7 @@ Each case gets its own directory under the study's output root::
                      metrics.json      metrics at every output time
                      snapshots/        particles at t = 0 and every output time (.vtu + case.pvd)
                      log.txt           what happened, step counts, timings
-                     provenance.json   versions, configuration hash, seeds, machine, wall time
+                     provenance.json   versions, configuration hash, seeds, machine, timings
                      status.json       written last: completed / unstable / stopped / failed
 
 **Done.** A case counts as done when its ``status.json`` is readable, records
@@ -60,7 +60,10 @@ CHECKPOINT_FILE = "checkpoint.npz"
 PROVENANCE_FILE = "provenance.json"
 SUMMARY_FILE = "summary.csv"
 #: Summary columns that measure time; they differ between two runs of the same study.
-TIMING_COLUMNS = ("wall_time_s", "startup_s", "particle_steps_per_s")
+#: ``wall_time_s`` is the stepping alone (the cost: the same for a first run and a re-run),
+#: ``startup_s`` the assembly and first evaluation (compiling or loading what it needs), and
+#: ``compile_s`` the compilation (or loading of compiled code) met later, during the stepping.
+TIMING_COLUMNS = ("wall_time_s", "startup_s", "compile_s", "particle_steps_per_s")
 #: Files a case writes that are not results (never listed in its status).
 _NOT_RESULTS = (STATUS_FILE, CHECKPOINT_FILE)
 
@@ -82,8 +85,12 @@ class CaseResult:
     h: float = 0.0
     steps: int = 0
     evaluations: int = 0
+    #: Seconds of stepping, compilation excluded (:attr:`sphkit.engine.simulation.RunOutcome.wall_time`).
     wall_time: float = 0.0
+    #: Seconds of assembly, compilation and the first evaluation, before the stepping.
     startup_time: float = 0.0
+    #: Seconds of compilation (or loading compiled code) during the stepping, not in :attr:`wall_time`.
+    compile_time: float = 0.0
     t_reached: float = 0.0
     sweep: dict[str, Any] = field(default_factory=dict)
     outputs: dict[str, dict[str, float]] = field(default_factory=dict)
@@ -104,6 +111,7 @@ class CaseResult:
             "evaluations": self.evaluations,
             "wall_time_s": round(self.wall_time, 4),
             "startup_s": round(self.startup_time, 4),
+            "compile_s": round(self.compile_time, 4),
             "particle_steps_per_s": (self.n_particles * self.steps / self.wall_time) if self.wall_time > 0 else 0.0,
             "t_reached": self.t_reached,
         }
@@ -185,6 +193,7 @@ def _status_record(result: CaseResult, files: Mapping[str, int]) -> dict[str, An
         "evaluations": result.evaluations,
         "wall_time": result.wall_time,
         "startup_time": result.startup_time,
+        "compile_time": result.compile_time,
         "t_reached": result.t_reached,
         "sweep": result.sweep,
         "config_sha256": result.config_sha256,
@@ -214,6 +223,7 @@ def _result_from_status(st: dict[str, Any], directory: Path) -> CaseResult:
         evaluations=st.get("evaluations", 0),
         wall_time=st.get("wall_time", 0.0),
         startup_time=st.get("startup_time", 0.0),
+        compile_time=st.get("compile_time", 0.0),  # absent from results written before it was recorded
         t_reached=st.get("t_reached", 0.0),
         sweep=st.get("sweep", {}),
         config_sha256=st.get("config_sha256", ""),

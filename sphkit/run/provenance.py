@@ -9,7 +9,10 @@ Each case directory holds ``provenance.json``::
       "config_sha256": "...",            # hash of the resolved configuration (resume identity)
       "configuration": {...},            # the resolved configuration, as in config.yaml
       "seeds": {"scene.layout.seed": 1},
-      "wall_time_s": 1.23, "started_utc": "...", "executor": "local (2 processes)",
+      "wall_time_s": 1.23,               # the stepping, compilation excluded (the cost)
+      "startup_time_s": 0.8,             # assembly, compilation and the first evaluation
+      "compile_time_s": 0.3,             # compilation (or loading compiled code) during the stepping
+      "started_utc": "...", "executor": "local (2 processes)",
       "machine": {"hostname": ..., "cores": 2, "memory_bytes": ..., "platform": ..., "python": ...,
                   "numpy": ..., "numba": ..., "pydantic": ..., "numba_threads": 1}
     }
@@ -155,6 +158,8 @@ def provenance(
     wall_time: float,
     started: _dt.datetime,
     executor: str = "",
+    startup_time: float = 0.0,
+    compile_time: float = 0.0,
 ) -> dict[str, Any]:
     """The provenance record of one case (see the module docstring)."""
     config = case.to_dict()
@@ -166,6 +171,8 @@ def provenance(
         "configuration": config,
         "seeds": find_seeds(config),
         "wall_time_s": wall_time,
+        "startup_time_s": startup_time,
+        "compile_time_s": compile_time,
         "started_utc": started.astimezone(_dt.timezone.utc).isoformat(timespec="seconds"),
         "executor": executor,
         "machine": machine(),
