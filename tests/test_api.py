@@ -143,3 +143,13 @@ def test_import_sphkit_stays_light():
     code = "import sys, sphkit; print('sphkit.results.api' in sys.modules, 'numba' in sys.modules); sphkit.open_results; print('sphkit.results.api' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "False", "True"]
+
+
+
+def test_the_cases_come_in_the_studys_order(ran):
+    """``list(results)`` follows the study (the summary's rows), not the directory names
+    (the tiny study's standard cases come before its corrected ones: not alphabetical)."""
+    study, results = ran
+    in_study = [c.id for c in study.cases()]
+    assert in_study != sorted(in_study)
+    assert list(results) == in_study == list(results.summary["case"])

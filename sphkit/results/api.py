@@ -22,6 +22,7 @@ and the files a run writes; see ``docs/python_api.md``.
 
 from __future__ import annotations
 
+import csv
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -274,7 +275,19 @@ class StudyResults(Mapping[str, CaseResults]):
         return read_table(path) if path.exists() else pd.DataFrame()
 
     def _case_dirs(self) -> dict[str, Path]:
-        return {p.name: p for p in sorted(self.directory.iterdir()) if p.is_dir() and (p / STATUS_FILE).exists()}
+        """The case directories in the study's order (that of ``summary.csv``), then any
+        case the summary does not list (a study stopped before writing it) by name."""
+        found = {p.name: p for p in sorted(self.directory.iterdir()) if p.is_dir() and (p / STATUS_FILE).exists()}
+        order = {case: k for k, case in enumerate(self._summary_order())}
+        return dict(sorted(found.items(), key=lambda item: (order.get(item[0], len(order)), item[0])))
+
+    def _summary_order(self) -> list[str]:
+        path = self.directory / "summary.csv"
+        try:
+            with open(path, newline="") as fh:
+                return [row.get("case", "") for row in csv.DictReader(fh)]
+        except (OSError, csv.Error, UnicodeDecodeError):
+            return []
 
     def __getitem__(self, case_id: str) -> CaseResults:
         dirs = self._case_dirs()
