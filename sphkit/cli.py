@@ -38,7 +38,7 @@ from sphkit import __version__
 from sphkit.contract.components import CATEGORIES, Component
 from sphkit.contract.errors import ConfigError, ExitCode, Problem, RegistryError, SphkitError, Terminated, printable
 from sphkit.contract.output import OutputError
-from sphkit.contract.registry import Entry, Registry, build_registry, import_plugin_modules, params_schema
+from sphkit.contract.registry import Entry, Registry, build_registry, import_plugin_modules, model_rows, nested_models, params_schema
 from sphkit.results.report import write_report
 from sphkit.run.progress import StudyProgress
 from sphkit.run.root import is_study_root
@@ -200,6 +200,15 @@ def plugins_show(args: argparse.Namespace) -> int:
     if rows:
         print("  parameters:")
         print(table(rows, header=("name", "type", "default", "description"), indent="    "))
+        # a parameter that is a model (or a choice of models) shows each model's keys
+        for fname, info in cls.Params.model_fields.items():
+            for model in nested_models(info.annotation):
+                sub = [
+                    (r["name"], r["type"], "required" if r["required"] else show(r["default"]), r["description"])
+                    for r in model_rows(model)
+                ]
+                print(f"  {fname}: {model.__name__}")
+                print(table(sub, header=("key", "type", "default", "description"), indent="    "))
     else:
         print("  parameters:   none")
     return ExitCode.OK

@@ -129,13 +129,19 @@ def test_plugins_show_spells_out_the_types(capsys, tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     code, out, _ = run(capsys, "-p", "typed_params_plugin", "plugins", "show", "typed_metric")
     assert code == ExitCode.OK
-    types = {cells[0]: cells[1] for cells in (re.split(r"\s{2,}", line.strip()) for line in out.splitlines()[6:])}
+    lines = out.splitlines()[6:]
+    main = lines[: next((k for k, line in enumerate(lines) if not line.startswith("    ")), len(lines))]
+    types = {cells[0]: cells[1] for cells in (re.split(r"\s{2,}", line.strip()) for line in main)}
     assert types == {
         "weights": "'volume' | 'mass'",
         "placement": "RandomPlacement | LatticePlacement",
         "cap": "float | None",
         "g": "tuple[float, ...]",
     }
+    # a parameter that is a choice of models shows each model's keys
+    rest = "\n".join(lines[len(main):])
+    assert "  placement: RandomPlacement" in rest and "  placement: LatticePlacement" in rest
+    assert re.search(r"^\s+kind\s+'lattice'\s+'lattice'", rest, flags=re.M)
 
 
 def test_plugins_show_unknown_name(capsys):

@@ -402,8 +402,23 @@ def _register(pm: pluggy.PluginManager, plugin: Any, label: str) -> bool:
 
 def params_schema(component: type[Component]) -> list[dict[str, Any]]:
     """The parameters of a component: name, type, default, description."""
+    return model_rows(component.Params)
+
+
+def nested_models(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic models a parameter's type is made of (``RandomLayout | LatticeLayout``
+    gives both), in the order written; none for a plain type."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    found: list[type[BaseModel]] = []
+    for arg in typing.get_args(annotation):
+        found += [m for m in nested_models(arg) if m not in found]
+    return found
+
+
+def model_rows(model: type[BaseModel]) -> list[dict[str, Any]]:
+    """The fields of a parameter model: name, type, default, description."""
     rows = []
-    model: type[ParamsModel] = component.Params
     for fname, info in model.model_fields.items():
         rows.append(
             {
