@@ -142,6 +142,16 @@ def test_progress_bars_on_a_terminal_and_lines_elsewhere(monkeypatch):
     bars.close()
     assert term.getvalue().endswith("\x1b[J")
 
+    # before its first step a case is starting (assembly, compilation), not stalled
+    now = [0.0]
+    starting = Terminal()
+    first = StudyProgress(1, stream=starting, refresh=0.0, clock=lambda: now[0])
+    first.case_started("b", 1e-3)
+    now[0] = 42.0
+    first.tick()
+    assert starting.getvalue().rstrip().endswith("starting: assembly and compilation, 0:42")
+    first.close()
+
     lines = []
     now = [0.0]
     plain = StudyProgress(2, echo=lines.append, stream=io.StringIO(), heartbeat=60.0, clock=lambda: now[0])

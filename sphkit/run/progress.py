@@ -233,7 +233,11 @@ class _Running:
             self._mark = (now, steps)
 
     def pulse(self, now: float) -> str:
-        """``14 steps · 52 steps/s · last 0.1 s ago`` (``NO STEP FOR 0:42`` when stalled)."""
+        """``14 steps · 52 steps/s · last 0.1 s ago`` (``NO STEP FOR 0:42`` when stalled;
+        ``starting: assembly and compilation, 0:12`` before the first step, which on a cold
+        cache takes tens of seconds and is not a stall)."""
+        if self.steps == 0:
+            return f"starting: assembly and compilation, {format_duration(now - self.started)}"
         quiet = now - self.last_step
         rate = self.rate if quiet < RATE_WINDOW else 0.0
         last = f"NO STEP FOR {format_duration(quiet)}" if quiet >= STALL_AFTER else f"last {quiet:.1f} s ago"
