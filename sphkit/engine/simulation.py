@@ -159,9 +159,10 @@ class RunOutcome:
     last_good: StateView | None = None
     #: Whole-run numbers of the energy accounting (``E_drift_end``, ``E_drift_max``, ``energy_balance``).
     summary: dict[str, float] = field(default_factory=dict)
-    #: Seconds the run spent compiling (or loading compiled code) inside its loop: the
-    #: first run of a scheme in a process compiles what start-up did not (the integrator's
-    #: step, the time step, the metrics), a re-run loads it (:func:`sphkit.contract.jit.jit_seconds`).
+    #: Seconds the run spent compiling (or loading compiled code), from its start to its
+    #: end: the first run of a scheme in a process compiles what start-up did not (the
+    #: integrator's step, the time step, the metrics), a re-run loads it
+    #: (:func:`sphkit.contract.jit.jit_seconds`); a resumed run adds its earlier part's.
     compile_time: float = 0.0
 
 
@@ -441,6 +442,7 @@ class Simulation:
         ``series_interval`` and snapshots at ``output_times`` (and ``t_end``);
         with ``checkpoint``, write a restart file every ``checkpoint.interval`` of
         simulated time."""
+        jit_entry = jit_seconds()  # what the run compiles before its loop (metrics, energy) counts too
         s = self.system
         s.t = 0.0
         s.evaluate()
@@ -464,6 +466,7 @@ class Simulation:
         outcome.snapshots.append((0.0, view0))
         outcome.last_good = view0
         outcome.summary["energy_balance"] = self.initial_energy_balance
+        loop.compile_before = jit_seconds() - jit_entry
         with self._threads(), CoreShare() as cores:
             return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint, cores)
 
@@ -478,7 +481,9 @@ class Simulation:
         """Continue a run from the checkpoint at ``path`` written by the same
         configuration; the continuation takes the very same steps as an
         uninterrupted run."""
+        jit_entry = jit_seconds()
         loop, outcome = self._load_checkpoint(Path(path))
+        loop.compile_before += jit_seconds() - jit_entry
         if checkpoint is not None:
             loop.next_checkpoint = max(loop.next_checkpoint, self.system.t + 1e-300)
         with self._threads(), CoreShare() as cores:
