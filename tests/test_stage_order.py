@@ -9,13 +9,13 @@ import pytest
 
 from pathlib import Path
 
-from sphkit.engine.assembly import SchemeParts, assemble
+from sphkit.engine.assembly import assemble
 from sphkit.contract.errors import ConfigError
 from sphkit.contract.registry import build_registry
 from sphkit.engine.stageorder import dependencies, order_stages
 from sphkit.engine.stages import Stage
 from sphkit.study import load_study
-from sphkit.study.specs import instantiate
+from sphkit.study.specs import instantiate, scheme_parts
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -107,17 +107,8 @@ def test_every_shipped_pipeline_runs_each_stage_after_what_it_reads(path):
         if case.variant in seen:
             continue
         seen.add(case.variant)
-        s = case.scheme
         setup = instantiate(registry, "scene", case.scene).build()
-        parts = SchemeParts(
-            kernel=instantiate(registry, "kernel", s.kernel),
-            eos=instantiate(registry, "eos", s.eos),
-            formulation=instantiate(registry, "formulation", s.formulation),
-            viscosity=instantiate(registry, "viscosity", s.viscosity),
-            corrections=[instantiate(registry, "correction", c) for c in s.corrections],
-            boundaries=[instantiate(registry, "boundary", b) for b in s.boundaries],
-            body_forces=[instantiate(registry, "body_force", f) for f in s.body_forces],
-        )
+        parts = scheme_parts(registry, case.scheme)
         pipeline = assemble(parts, setup.dim, setup.rho0, setup.periods, walls=setup.walls is not None)
         stages = pipeline.stages
         after = dependencies(stages, pipeline.layout.resolve)

@@ -13,10 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from sphkit.engine.assembly import SchemeParts
 from sphkit.contract.components import Metric
 from sphkit.contract.errors import SphkitError
-from sphkit.contract.jit import jit_seconds
 from sphkit.contract.output import MACHINE_FAULTS, OutputError, atomic_write_text, write_csv, write_json, write_pvd, write_vtu
 from sphkit.contract.registry import Registry
 from sphkit.run.casedir import (
@@ -32,6 +30,7 @@ from sphkit.run.provenance import config_hash, provenance
 from sphkit.contract.scene import StateView
 from sphkit.engine.simulation import Checkpointing, RunOutcome, Simulation, Watchdog
 from sphkit.study import Case, dump_yaml, instantiate
+from sphkit.study.specs import scheme_parts
 from sphkit.numerics.timestep import TimestepControl
 
 __all__ = ["build_simulation", "record_failure", "run_case"]
@@ -41,15 +40,7 @@ def build_simulation(case: Case, registry: Registry) -> Simulation:
     """Instantiate every component of a case and assemble its simulation."""
     s = case.scheme
     setup = instantiate(registry, "scene", case.scene).build()
-    parts = SchemeParts(
-        kernel=instantiate(registry, "kernel", s.kernel),
-        eos=instantiate(registry, "eos", s.eos),
-        formulation=instantiate(registry, "formulation", s.formulation),
-        viscosity=instantiate(registry, "viscosity", s.viscosity),
-        corrections=[instantiate(registry, "correction", c) for c in s.corrections],
-        boundaries=[instantiate(registry, "boundary", b) for b in s.boundaries],
-        body_forces=[instantiate(registry, "body_force", f) for f in s.body_forces],
-    )
+    parts = scheme_parts(registry, s)
     integrator = instantiate(registry, "integrator", s.integrator)
     metric_specs = list(case.metrics) or list(setup.default_metrics)
     metrics: list[Metric] = [instantiate(registry, "metric", m) for m in metric_specs]
@@ -127,7 +118,6 @@ def run_case(
         log.append(f"start-up (assembly, compilation, first evaluation): {result.startup_time:.2f} s")
         run = case.run
         plan = Checkpointing(checkpoint_file, float(run.checkpoint_interval)) if run.checkpoint_interval else None
-        jit0 = jit_seconds()
         if resumable:
             log.append(f"resumed from {checkpoint_file.name}")
             outcome = sim.resume(checkpoint_file, run.max_steps, run.max_wall_time, progress, plan)
@@ -159,10 +149,7 @@ def run_case(
         log.append(traceback.format_exc())
         _finish(result, log, case, registry, started, executor)
         return result
-    # what the run compiled outside its loop's clock (the first measurement of the metrics, the
-    # energy) is compilation too, not start-up nor stepping; a resumed run's outcome carries
-    # what its earlier part compiled, which this process did not
-    _record_outcome(result, outcome, log, max(outcome.compile_time, jit_seconds() - jit0))
+    _record_outcome(result, outcome, log)
     try:
         _write_results(result, outcome, sim, directory, snapshots)
     except OutputError as exc:
@@ -177,13 +164,13 @@ def run_case(
     return result
 
 
-def _record_outcome(result: CaseResult, outcome: RunOutcome, log: list[str], compile_time: float) -> None:
+def _record_outcome(result: CaseResult, outcome: RunOutcome, log: list[str]) -> None:
     result.status = outcome.status
     result.reason = outcome.reason
     result.steps = outcome.steps
     result.evaluations = outcome.evaluations
     result.wall_time = outcome.wall_time
-    result.compile_time = compile_time
+    result.compile_time = compile_time = outcome.compile_time
     result.t_reached = outcome.t
     log.append(
         f"{outcome.status}{': ' + outcome.reason if outcome.reason else ''} at t = {outcome.t:.6g} s after "

@@ -47,7 +47,7 @@ from sphkit.contract.scene import SceneSetup
 from sphkit.study.cases import Case
 from sphkit.study.diagnostics import KeyPath
 from sphkit.study.model import ComponentSpec
-from sphkit.study.specs import instantiate
+from sphkit.study.specs import instantiate, scheme_parts
 
 __all__ = [
     "CheckMemo",
@@ -329,7 +329,7 @@ def _assembly_refusals(case: Case, facts: SceneFacts, registry: Registry, memo: 
     """What the assembly refuses in this combination of parts and scene (walls without a
     boundary treatment, two treatments, parts of classes it cannot place), asked of the
     assembly itself: ``run`` refuses exactly this. Correction order is :func:`_correction_order`'s."""
-    from sphkit.engine.assembly import SchemeParts, check_parts  # the engine: imported when a scene was built
+    from sphkit.engine.assembly import check_parts  # the engine: imported when a scene was built
 
     if facts.walls is None:
         return []
@@ -338,16 +338,7 @@ def _assembly_refusals(case: Case, facts: SceneFacts, registry: Registry, memo: 
     key = (int(facts.walls), *map(id, specs))
     if key not in memo.assembly:
         try:
-            made: dict[str, Any] = {
-                "kernel": memo.component(registry, "kernel", s.kernel),
-                "eos": memo.component(registry, "eos", s.eos),
-                "formulation": memo.component(registry, "formulation", s.formulation),
-                "viscosity": memo.component(registry, "viscosity", s.viscosity),
-                "corrections": [memo.component(registry, "correction", c) for c in s.corrections],
-                "boundaries": [memo.component(registry, "boundary", b) for b in s.boundaries],
-                "body_forces": [memo.component(registry, "body_force", f) for f in s.body_forces],
-            }
-            parts = SchemeParts(**made)
+            parts = scheme_parts(registry, s, memo.component)
         except SphkitError:
             memo.assembly[key] = (specs, [])  # a component that cannot be created: the schema checks say why
         else:

@@ -4,9 +4,9 @@ valid by the component's own ``Params`` model (so a plugin's are checked like a 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticCustomError, PydanticUndefined
@@ -17,6 +17,10 @@ from sphkit.contract.registry import Registry
 from sphkit.study.diagnostics import Issue, KeyPath, did_you_mean, issues_from_validation, show
 from sphkit.study.model import ComponentSpec, component_slots
 from sphkit.study.yamlio import plain
+
+if TYPE_CHECKING:
+    from sphkit.engine.assembly import SchemeParts
+    from sphkit.study.model import SchemeConfig
 
 __all__ = ["SpecChecks", "booleans_mixed_with_numbers", "check_slots", "instantiate", "param_issues", "slot_default"]
 
@@ -63,6 +67,26 @@ def instantiate(
     if taken:
         raise ConfigError([Problem(message, path=tuple(path) + where) for where, message in taken])
     return cls(params)
+
+
+def scheme_parts(
+    registry: Registry,
+    scheme: SchemeConfig,
+    create: Callable[[Registry, str, Any], Component] = instantiate,
+) -> SchemeParts:
+    """The component instances of a study's scheme, each made by ``create`` (default
+    :func:`instantiate`; validation passes one that remembers what it made)."""
+    from sphkit.engine.assembly import SchemeParts  # the engine: imported when a scheme is built
+
+    return SchemeParts(
+        kernel=create(registry, "kernel", scheme.kernel),
+        eos=create(registry, "eos", scheme.eos),
+        formulation=create(registry, "formulation", scheme.formulation),
+        viscosity=create(registry, "viscosity", scheme.viscosity),
+        corrections=[create(registry, "correction", c) for c in scheme.corrections],
+        boundaries=[create(registry, "boundary", b) for b in scheme.boundaries],
+        body_forces=[create(registry, "body_force", f) for f in scheme.body_forces],
+    )
 
 
 class SpecChecks:
