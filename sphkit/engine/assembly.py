@@ -107,7 +107,8 @@ class Pipeline:
     #: The stage of the equation of state (``p`` and ``c`` from ``rho``; only ``c`` and the
     #: walls' ``p`` when the formulation evolves ``p``), run again before every output.
     eos_stage: Stage | None = None
-    #: ``p`` and ``c`` of every particle from ``rho``: the initial state.
+    #: ``p`` and ``c`` of every particle from ``rho``: the initial state when the formulation
+    #: evolves ``p`` (``None`` otherwise: the first evaluation's EOS stage sets them).
     initial_eos: Any = None
 
     def evaluate(self, buffers: Buffers) -> None:
@@ -347,10 +348,10 @@ def _assemble(
     post_steps = proposal.post_steps(base)
     init = parts.formulation.initialise(base)
     initialise = as_compiled(init) if init is not None else None
-    eos_stage = next(s for s in stages if s.provider == parts.eos.name and s.name.startswith("equation of state"))
     return Pipeline(
         layout, chain, stages, proposal.skipped, ctx, post_steps, kinds.boundary, initialise,
-        eos_stage=eos_stage, initial_eos=core.eos_loop(parts.eos, ctx),
+        eos_stage=proposal.eos_stage,
+        initial_eos=core.eos_loop(parts.eos, ctx) if layout["p"].evolved else None,
     )
 
 
@@ -364,6 +365,8 @@ class _Proposal:
         self.parts, self.kinds, self.declared, self.ctx, self.layout, self.gravity = parts, kinds, declared, ctx, layout, gravity
         self.stages: list[Stage] = []
         self.skipped: list[tuple[str, str]] = []
+        self.eos_stage: Stage | None = None
+        self.wall_state = False  # a wall-state stage sets the walls from the fluid
 
     def show(self, fields: Fields) -> tuple[tuple[str, ...], tuple[str, ...]]:
         corrected = bool(self.kinds.kernel)
@@ -376,11 +379,13 @@ class _Proposal:
         """The equation of state, and the wall particles' state from the fluid."""
         eos, boundary = self.parts.eos, self.kinds.boundary
         evolved_pressure = self.layout["p"].evolved
-        self.stages.append(core.eos_stage(eos, self.ctx, *self.show(self.of(eos)), evolved_pressure=evolved_pressure))
+        self.eos_stage = core.eos_stage(eos, self.ctx, *self.show(self.of(eos)), evolved_pressure=evolved_pressure)
+        self.stages.append(self.eos_stage)
         if isinstance(boundary, ParticleBoundary):
             wall_state = core.wall_state_stage(boundary, eos, self.ctx, self.gravity, *self.show(self.of(boundary)))
             if wall_state is not None:
                 self.stages.append(wall_state)
+                self.wall_state = True
 
     def corrections(self, filter_pass: bool, needs_gradv: bool) -> None:
         """Kernel corrections (one moment pass with the velocity gradient when they are
@@ -457,9 +462,10 @@ class _Proposal:
             fields = self.of(boundary) | Fields(reads=("x", "m"), writes=(rate("v"),))
             self.stages.append(core.marker_force_stage(boundary, ctx, *self.show(fields)))
         if isinstance(boundary, ParticleBoundary):
-            from_fluid = any(s.provider == boundary.name and s.name.startswith("wall state") for s in self.stages)
-            writes = (rate("x"), rate("v"), *((rate("rho"),) if from_fluid else ()))
-            self.stages.append(core.fixed_walls_stage(ctx, boundary.name, *self.show(Fields(reads=("kind",), writes=writes)), from_fluid))
+            # walls whose state comes from the fluid at every evaluation have no rates of their own
+            writes = (rate("x"), rate("v"), *((rate("rho"),) if self.wall_state else ()))
+            reads, written = self.show(Fields(reads=("kind",), writes=writes))
+            self.stages.append(core.fixed_walls_stage(ctx, boundary.name, reads, written, self.wall_state))
         if boundary is None:
             self.skipped.append(("walls", "the scene has no walls" if not walls else "no boundary treatment"))
 
