@@ -16,7 +16,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from tiny_study import one_thread, summary_rows, tiny_study  # noqa: F401 - one_thread is a fixture
+from tiny_study import count_resolutions, one_thread, summary_rows, tiny_study  # noqa: F401 - one_thread is a fixture
 
 from sphkit.cli import main
 from sphkit.contract.errors import ExitCode
@@ -120,15 +120,7 @@ def test_a_sweep_is_bounded_by_the_memory_validation_needs_not_by_a_fixed_count(
 
     text = tiny_study(sweep="[" + ", ".join(str(0.1 + i * 1e-4) for i in range(80)) + "]")
     text += "    scheme.h_factor: [" + ", ".join(str(1.2 + i * 1e-3) for i in range(20)) + "]\n"
-    resolved = [0]
-    real = sphkit.study.variants.resolve_document
-
-    def counted(*args, **kwargs):
-        resolved[0] += 1
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(sphkit.study.load, "resolve_document", counted)
-    monkeypatch.setattr(sphkit.study.sweep, "resolve_document", counted)
+    resolved = count_resolutions(monkeypatch)
     study = load_study_text(text, registry, file="sweep.yaml")
     assert len(study.cases()) == 2 * 80 * 20  # 3,200: more than the old cap
     assert resolved[0] <= 1 + 80 * 20 + 80 + 20  # the base, each combination, each value alone

@@ -14,7 +14,7 @@ from collections import Counter
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from tiny_study import one_thread, tiny_study  # noqa: F401 - one_thread is a fixture
+from tiny_study import count_resolutions, one_thread, tiny_study  # noqa: F401 - one_thread is a fixture
 
 import sphkit
 from sphkit import ConfigError, SphkitError, hookimpl
@@ -412,15 +412,7 @@ def test_mutated_study_files_end_in_a_sphkit_error_that_says_where(registry, cap
 
     tried: Counter[str] = Counter()
     outcomes: Counter[str] = Counter()
-    resolved = [0]
-    real = sphkit.study.variants.resolve_document
-
-    def counted(*args, **kwargs):
-        resolved[0] += 1
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(sphkit.study.load, "resolve_document", counted)
-    monkeypatch.setattr(sphkit.study.sweep, "resolve_document", counted)
+    resolved = count_resolutions(monkeypatch)
     most = [0]
 
     @settings(max_examples=int(os.environ.get("SPHKIT_MUTATIONS", "500")), deadline=None, suppress_health_check=list(HealthCheck), database=None)

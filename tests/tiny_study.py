@@ -71,3 +71,22 @@ def one_thread():
     numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
+
+
+def count_resolutions(monkeypatch) -> list[int]:
+    """Count the study documents resolved from now on (``[n]``, reset by assigning 0): the
+    work a study's loading does, bounded in tests instead of its wall-clock time."""
+    import sphkit.study.load
+    import sphkit.study.sweep
+    import sphkit.study.variants
+
+    resolved = [0]
+    real = sphkit.study.variants.resolve_document
+
+    def counted(*args, **kwargs):
+        resolved[0] += 1
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sphkit.study.load, "resolve_document", counted)
+    monkeypatch.setattr(sphkit.study.sweep, "resolve_document", counted)
+    return resolved
