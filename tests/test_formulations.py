@@ -263,6 +263,7 @@ def test_a_formulation_initialises_its_own_field_and_the_outputs_carry_it(tmp_pa
     np.testing.assert_array_equal(first.fields["label"], 10.0 + sim.setup.x[:, 0])
     np.testing.assert_array_equal(last.fields["label"], first.fields["label"])
     assert not np.array_equal(last.x, first.x)  # the particles moved, their labels did not
-    _write_snapshots(tmp_path, outcome.snapshots, None)
+    _write_snapshots(tmp_path, outcome.snapshots, None, sim.h)
     _, data = read_vtu(tmp_path / "particles_0001.vtu")
     np.testing.assert_array_equal(data["label"], last.fields["label"])
+    np.testing.assert_array_equal(data["h"], np.full(len(data["label"]), sim.h))
