@@ -9,7 +9,7 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.contract.components import Metric, Scene
+from sphkit.contract.components import Metric, Scene, seed_field
 from sphkit.contract.scene import ReportHints, SceneSetup, StateView
 
 
@@ -22,7 +22,7 @@ class TaylorGreenParams(ParamsModel):
     perturbation: float = Field(
         0.0, ge=0.0, lt=0.5, allow_inf_nan=False, description="random displacement of the lattice, up to this fraction of dx"
     )
-    seed: int = Field(0, ge=0, description="random seed of the perturbation")
+    seed: int = seed_field(0, description="random seed of the perturbation")
 
 
 def taylor_green_velocity(x: np.ndarray, U: float, L: float) -> np.ndarray:

@@ -10,14 +10,14 @@ import numpy as np
 from pydantic import Field
 
 from sphkit import ParamsModel, Registry, hookimpl
-from sphkit.contract.components import Scene
+from sphkit.contract.components import Scene, seed_field
 from sphkit.contract.scene import ReportHints, SceneSetup
 
 
 class RandomLayout(ParamsModel):
     kind: Literal["random"] = "random"
     n: int = Field(1308, ge=16, le=50_000_000, description="number of particles")
-    seed: int = Field(0, ge=0, description="random seed")
+    seed: int = seed_field(0, description="random seed of the layout")
     min_separation: float = Field(
         0.0,
         ge=0.0,
@@ -239,7 +239,7 @@ class FluidBlockParams(ParamsModel):
     side: float = Field(1.0, gt=0.0, allow_inf_nan=False, description="side length [m]")
     rho0: float = Field(1000.0, gt=0.0, allow_inf_nan=False, description="density [kg/m^3]")
     velocity: float = Field(1.0, ge=0.0, allow_inf_nan=False, description="amplitude of the random velocity field [m/s]")
-    seed: int = Field(0, ge=0, description="random seed of the velocities")
+    seed: int = seed_field(0, description="random seed of the velocities")
 
 
 class FluidBlock(Scene):

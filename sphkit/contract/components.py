@@ -41,7 +41,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
 
 if TYPE_CHECKING:
     import numpy as np
@@ -292,6 +292,27 @@ class ParamsModel(BaseModel):
 
 class NoParams(ParamsModel):
     """The parameter model of a component that takes no parameters."""
+
+
+#: The mark :func:`seed_field` puts in a field's ``json_schema_extra``.
+SEED_MARK = "sphkit_seed"
+
+
+def seed_field(default: int = 0, *, description: str = "random seed") -> Any:
+    """A parameter that is a random seed: cases of a study that differ only in it are
+    repetitions of one experiment (the report gives their mean and spread and decides
+    claims over them). Any other swept parameter is an axis of the study: a coordinate in
+    its tables, legends and Datasets. Declare a scene's seeds with it::
+
+        seed: int = seed_field(0, description="random seed of the layout")
+    """
+    return Field(default, ge=0, description=description, json_schema_extra={SEED_MARK: True})
+
+
+def is_seed_field(info: Any) -> bool:
+    """Whether a pydantic ``FieldInfo`` was declared with :func:`seed_field`."""
+    extra = getattr(info, "json_schema_extra", None)
+    return isinstance(extra, Mapping) and bool(extra.get(SEED_MARK))
 
 
 # -- fields -----------------------------------------------------------------------------

@@ -30,6 +30,7 @@ from sphkit.run.provenance import config_hash, provenance
 from sphkit.contract.scene import StateView
 from sphkit.engine.simulation import Checkpointing, RunOutcome, Simulation, Watchdog
 from sphkit.study import Case, dump_yaml, instantiate
+from sphkit.study.axes import sweep_axes
 from sphkit.study.specs import scheme_parts
 from sphkit.numerics.timestep import TimestepControl
 
@@ -105,7 +106,9 @@ def run_case(
     started = _dt.datetime.now(_dt.timezone.utc)
     if executor:
         log.append(f"executor: {executor}")
-    result = CaseResult(case.id, case.variant, "failed", "", directory, sweep=dict(case.sweep), config_sha256=config_hash(config))
+    result = CaseResult(
+        case.id, case.variant, "failed", "", directory, sweep=dict(case.sweep), axes=sweep_axes(case, registry), config_sha256=config_hash(config)
+    )
     t0 = time.perf_counter()
     try:
         sim = build_simulation(case, registry)
@@ -249,11 +252,12 @@ def _finish(
     write_status(result)
 
 
-def record_failure(case: Case, directory: Path, reason: str) -> CaseResult:
+def record_failure(case: Case, directory: Path, reason: str, registry: Registry | None = None) -> CaseResult:
     """Record ``case`` as failed with ``reason`` without running it (e.g. its worker died)."""
     directory = Path(directory)
     prepare_case_directory(directory)
-    result = CaseResult(case.id, case.variant, "failed", reason, directory, sweep=dict(case.sweep), config_sha256=config_hash(case.to_dict()))
+    axes = sweep_axes(case, registry) if registry is not None else {}
+    result = CaseResult(case.id, case.variant, "failed", reason, directory, sweep=dict(case.sweep), axes=axes, config_sha256=config_hash(case.to_dict()))
     atomic_write_text(directory / "config.yaml", dump_yaml(case.to_dict()))
     _finish(result, [f"case {case.id} (variant {case.variant})", f"failed: {reason}"])
     return result

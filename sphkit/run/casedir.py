@@ -34,6 +34,7 @@ from sphkit.contract.errors import SphkitError, printable
 from sphkit.contract.output import OutputError, atomic_write_bytes, read_json, write_csv, write_json
 from sphkit.run.provenance import config_changes, config_hash
 from sphkit.study import Case, read_yaml
+from sphkit.study.axes import sweep_leaves
 from sphkit.study.diagnostics import show
 
 __all__ = [
@@ -93,6 +94,9 @@ class CaseResult:
     compile_time: float = 0.0
     t_reached: float = 0.0
     sweep: dict[str, Any] = field(default_factory=dict)
+    #: Per leaf of :attr:`sweep`: whether it is a seed, its unit (:func:`sphkit.study.axes.sweep_axes`);
+    #: empty for results written before it was recorded (a leaf named ``seed`` is then a seed).
+    axes: dict[str, dict[str, Any]] = field(default_factory=dict)
     outputs: dict[str, dict[str, float]] = field(default_factory=dict)
     #: Whole-run numbers from the metrics' ``summarise`` (e.g. an error over data points).
     summary: dict[str, float] = field(default_factory=dict)
@@ -117,6 +121,9 @@ class CaseResult:
         }
         for k, v in self.sweep.items():
             row[f"sweep:{k}"] = v if not isinstance(v, dict | list) else repr(v)
+            if isinstance(v, dict):  # a swept mapping: each of its keys a column of its own too
+                for leaf, value in sweep_leaves({k: v}).items():
+                    row[f"sweep:{leaf}"] = value if not isinstance(value, dict | list) else repr(value)
         for t, metrics in self.outputs.items():
             for k, v in metrics.items():
                 if k in ("t", "step", "dt", "criterion"):
@@ -196,6 +203,7 @@ def _status_record(result: CaseResult, files: Mapping[str, int]) -> dict[str, An
         "compile_time": result.compile_time,
         "t_reached": result.t_reached,
         "sweep": result.sweep,
+        "axes": result.axes,
         "config_sha256": result.config_sha256,
         "files": dict(files),
     }
@@ -226,6 +234,7 @@ def _result_from_status(st: dict[str, Any], directory: Path) -> CaseResult:
         compile_time=st.get("compile_time", 0.0),  # absent from results written before it was recorded
         t_reached=st.get("t_reached", 0.0),
         sweep=st.get("sweep", {}),
+        axes=st.get("axes", {}),
         config_sha256=st.get("config_sha256", ""),
     )
     metrics_file = directory / "metrics.json"

@@ -438,7 +438,7 @@ class _Scheduler:
             self.progress.case_lost(event.case_id, f"{event.reason}; trying it again, alone")
             self.suspects.append(task)
         else:
-            res = record_failure(task.case, task.directory, event.reason)
+            res = record_failure(task.case, task.directory, event.reason, self.registry)
             results[event.case_id] = res
             outcome.ran.append(event.case_id)
             self.progress.case_finished(res)
