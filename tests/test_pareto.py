@@ -65,8 +65,12 @@ def test_front_is_exactly_the_non_dominated_points(pairs):
 
 def test_table_names_the_cheapest_variant_per_tolerance():
     lines = pareto.table(pareto.configurations(ROWS, "err"), "err", tolerances=(0.01, 1e-4))
-    assert lines[2].startswith("| 1 % | corrected | lattice | 1257 | 1 | 2 | 0.6 % | corrected (lattice, 1257) | 2 |")
+    # one case per configuration (no seeds): the cheapest case, without seed columns
+    assert lines[0].startswith("| to reach \\|err\\| below | cheapest | layout | particles | stepping time [s] |")
+    assert lines[2] == "| 1 % | corrected | lattice | 1257 | 2 | 0.6 % |"
     assert "none of the 8 configurations" in lines[3]
+    seeded = pareto.table(pareto.configurations(SEEDS, "err"), "err", tolerances=(0.01,))
+    assert "| seeds |" in seeded[0] and seeded[2] == "| 1 % | steady | random | 1308 | 2 | 4 | 0.9 % | steady (random, 1308) | 4 | 0.85 % |"
 
 
 SEEDS = [
@@ -104,8 +108,10 @@ def test_figure_and_section_are_written(tmp_path):
     lines = pareto.section(ROWS, "err", tmp_path / "s.png")
     assert lines[0] == "## The cheapest scheme for a given error"
     assert "![" in lines[2] and (tmp_path / "s.png").exists()
-    assert any(line.startswith("| 0.5 % | standard | lattice | 5025 | 1 |") for line in lines)
-    assert any("configurations, 3 of them with a seed that did not complete" in line for line in lines)
+    assert any(line.startswith("| 0.5 % | standard | lattice | 5025 |") for line in lines)
+    assert any("one case each, as no seed is swept. 8 configurations, 3 of them did not complete" in line for line in lines)
+    seeded = pareto.section(SEEDS, "err", tmp_path / "seeds.png")
+    assert any("configurations, 1 of them with a seed that did not complete" in line for line in seeded)
     assert pareto.section(ROWS, "missing_column", tmp_path / "none.png") == []
 
 
@@ -121,11 +127,11 @@ def test_the_section_gives_the_table_again_by_each_alternative_measure_and_says_
     lines = pareto.section(TWO_MEASURES, "ext", tmp_path / "s.png", alternatives=("fit",))
     text = "\n".join(lines)
     # the ranking's table, by ext: corrected on 1257 below 1 % and 0.5 %, none below 0.1 %
-    assert "| 1 % | corrected | lattice | 1257 | 1 | 2 | 0.4 % |" in text
-    assert "| 0.5 % | corrected | lattice | 1257 | 1 | 2 | 0.4 % |" in text
+    assert "| 1 % | corrected | lattice | 1257 | 2 | 0.4 % |" in text
+    assert "| 0.5 % | corrected | lattice | 1257 | 2 | 0.4 % |" in text
     # the same runs by fit: corrected on 5025 everywhere, 0.1 % reached
     assert "The same runs by |fit|, another measure of the same error (the ranking above is by |ext|):" in text
-    assert "| 0.1 % | corrected | lattice | 5025 | 1 | 9 | 0.05 % |" in text
+    assert "| 0.1 % | corrected | lattice | 5025 | 9 | 0.05 % |" in text
     sentence = next(line for line in lines if line.startswith("By |fit|"))
     assert sentence == (
         "By |fit| the answer differs: below 1 % corrected (lattice, 5025) instead of corrected (lattice, 1257); "

@@ -188,7 +188,7 @@ def test_without_claim_rules_the_scenes_declared_alternative_measure_is_reported
     assert "By |ab_error_extent|: standard" in group and "(a different order)" in group
     cheapest = text[text.index("## The cheapest scheme for a given error") :]
     assert "The same runs by |ab_error_extent|, another measure of the same error (the ranking above is by |ab_error_map|):" in cheapest
-    assert "| 0.5 % | corrected | lattice | 100 | 1 | 1 | 0.4 % |" in cheapest
+    assert "| 0.5 % | corrected | lattice | 100 | 1 | 0.4 % |" in cheapest
     assert "below 0.5 % standard (lattice, 100) instead of corrected (lattice, 100)" in cheapest
 
 

@@ -44,6 +44,9 @@ NUMERICS = (
     "sphkit/engine/stages.py",
     "sphkit/engine/stageorder.py",
     "sphkit/engine/assembly.py",
+    "sphkit/study/axes.py",
+    "sphkit/results/verdicts.py",
+    "sphkit/results/figures.py",
 )
 COMPONENTS = tuple(
     p.relative_to(ROOT).as_posix()

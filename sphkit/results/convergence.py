@@ -60,7 +60,7 @@ from numpy.typing import ArrayLike
 
 from sphkit.contract.errors import SphkitError
 from sphkit.contract.output import read_table
-from sphkit.results.verdicts import SEED_KEY, format_time
+from sphkit.results.verdicts import coordinates, format_time
 
 if TYPE_CHECKING:
     from sphkit.run.casedir import CaseResult
@@ -264,10 +264,7 @@ def verdict(spacings: Sequence[float], errors: Sequence[float], *, of: str = "er
 
 
 def _leaves(value: Any, path: str, out: dict[str, Any]) -> None:
-    """The sweep's values by dotted path, seeds left out."""
-    if path.rsplit(".", 1)[-1] == SEED_KEY:
-        return
-    if isinstance(value, Mapping):
+    if isinstance(value, Mapping) and value:
         for k, v in value.items():
             _leaves(v, f"{path}.{k}", out)
     else:
@@ -275,9 +272,10 @@ def _leaves(value: Any, path: str, out: dict[str, Any]) -> None:
 
 
 def _sweep_values(result: CaseResult) -> dict[str, Any]:
+    """The sweep's values by dotted path, seeds left out."""
     out: dict[str, Any] = {}
-    for key, value in result.sweep.items():
-        _leaves(value, str(key), out)
+    for key, value in coordinates(result).items():
+        _leaves(value, key, out)
     return out
 
 
@@ -1216,7 +1214,9 @@ def figure(
 
     settings = list(dict.fromkeys(setting_of(s) for s, _ in drawn))
     styles = [("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"), ("-", "v"), ("--", "P")]
-    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    from sphkit.results.figures import outside_legend, save_figure
+
+    fig, ax = plt.subplots(figsize=(9.0, 4.6), layout="constrained")
     for s, lvs in drawn:
         line, marker = styles[settings.index(setting_of(s)) % len(styles)]
         dxs, errs = _in_orders(lvs)
@@ -1240,10 +1240,8 @@ def figure(
     ax.set_ylabel(f"|{name}| [-]")
     ax.set_title(f"|{name}| {when}", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    outside_legend(fig, ax)
+    save_figure(fig, path)
     return (
         f"Convergence of |{name}| {when}: the mean over the completed seeds against the particle spacing, one line "
         "per series; dashed: reference slopes of order 1 and 2. Resolutions where no case completed are left out "

@@ -98,16 +98,21 @@ def configurations(
     cost: str = "wall_time",
     method: str = "variant",
     group: str = "group",
+    apart: str = "apart",
 ) -> list[Configuration]:
     """The rows grouped by (method, group, particles), every row counted as a seed, the
-    completed ones (see :func:`points`) giving the cost and the errors."""
-    seeds: dict[tuple[str, str, int], int] = {}
+    completed ones (see :func:`points`) giving the cost and the errors. Rows whose
+    ``apart`` values differ (e.g. other swept values than their seeds) are never seeds of
+    one configuration."""
+    rows = list(rows)
+    seeds: dict[tuple[str, str, int, str], int] = {}
     for row in rows:
-        key = (str(row.get(method, "")), str(row.get(group, "")), int(row.get("particles", 0) or 0))
+        key = (str(row.get(method, "")), str(row.get(group, "")), int(row.get("particles", 0) or 0), str(row.get(apart, "")))
         seeds[key] = seeds.get(key, 0) + 1
-    done: dict[tuple[str, str, int], list[Point]] = {}
-    for p in points(rows, error, cost, method, group):
-        done.setdefault((p.method, p.group, p.particles), []).append(p)
+    done: dict[tuple[str, str, int, str], list[Point]] = {}
+    for row in rows:
+        for p in points([row], error, cost, method, group):
+            done.setdefault((p.method, p.group, p.particles, str(row.get(apart, ""))), []).append(p)
     out = []
     for key, n in seeds.items():
         pts = done.get(key, [])
@@ -177,7 +182,22 @@ def cheapest(pts: Sequence[Point], tolerance: float) -> Point | None:
 
 def table(configs: Sequence[Configuration], error_name: str, tolerances: Sequence[float] = TOLERANCES) -> list[str]:
     """Markdown lines: for each tolerance, the cheapest configuration that reaches it on
-    every seed (the ranking), and the cheapest by the mean over its seeds (the alternative)."""
+    every seed (the ranking), and the cheapest by the mean over its seeds (the alternative);
+    without seeds (one case per configuration), the cheapest case only."""
+    if not _seeded(configs):
+        lines = [
+            f"| to reach \\|{error_name}\\| below | cheapest | layout | particles | stepping time [s] | \\|{error_name}\\| |",
+            "|---:|---|---|---:|---:|---:|",
+        ]
+        for tol in tolerances:
+            w = cheapest_configuration(configs, tol, "worst")
+            cells = (
+                f"{w.method} | {w.group} | {w.particles} | {w.cost:.3g} | {_percent(w.error_worst)}"
+                if w is not None
+                else f"none of the {len(configs)} configurations | | | |"
+            )
+            lines.append(f"| {_percent(tol)} | {cells} |")
+        return lines
     lines = [
         f"| to reach \\|{error_name}\\| below | cheapest on every seed | layout | particles | seeds | mean stepping time [s] "
         f"| worst \\|{error_name}\\| | cheapest by the mean over seeds | mean stepping time [s] | mean \\|{error_name}\\| |",
@@ -194,6 +214,11 @@ def table(configs: Sequence[Configuration], error_name: str, tolerances: Sequenc
         right = f"{m.method} ({m.group}, {m.particles}) | {m.cost:.3g} | {_percent(m.error_mean)}" if m is not None else "none | |"
         lines.append(f"| {_percent(tol)} | {left} | {right} |")
     return lines
+
+
+def _seeded(configs: Sequence[Configuration]) -> bool:
+    """Whether some configuration has more than one case (seed)."""
+    return any(c.cases > 1 for c in configs)
 
 
 def agreement(configs: Sequence[Configuration], other: Sequence[Configuration], other_name: str, tolerances: Sequence[float] = TOLERANCES) -> str:
@@ -224,22 +249,24 @@ def figure(
     references: Sequence[Point] = (),
     title: str = "",
 ) -> Path:
-    """Error against wall time, one colour per method and one marker per group, the
-    Pareto front as a line; ``references`` (e.g. another code's runs) as black crosses.
-    Written to ``path`` (PNG); returns it."""
+    """Error against wall time, one colour per method and one marker per group (both in
+    the legend, beside the axes), the Pareto front as a line; ``references`` (e.g. another
+    code's runs) as black crosses. Written to ``path`` (PNG); returns it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    methods = sorted({p.method for p in pts})
-    groups = sorted({p.group for p in pts})
+    from sphkit.results.figures import outside_legend, readable_log_ticks, save_figure
+
+    methods = list(dict.fromkeys(p.method for p in pts))
+    groups = list(dict.fromkeys(p.group for p in pts))
     cmap = plt.get_cmap("tab10")
     colours = {m: cmap(k % 10) for k, m in enumerate(methods)}
     markers = dict(zip(groups, "os^vDP*Xh<>", strict=False))
-    fig, ax = plt.subplots(figsize=(7.5, 5.0))
+    fig, ax = plt.subplots(figsize=(9.0, 5.0), layout="constrained")
     for p in pts:
-        ax.loglog(p.cost, max(p.error, 1e-16), markers.get(p.group, "o"), color=colours[p.method], alpha=0.8, ms=6)
+        ax.loglog(p.cost, max(p.error, 1e-16), markers.get(p.group, "o"), color=colours[p.method], alpha=0.8, ms=6, linestyle="none")
     best = front(pts)
     if best:
         ax.step([p.cost for p in best], [max(p.error, 1e-16) for p in best], where="post", color="0.3", lw=1.2, label="Pareto front")
@@ -248,23 +275,22 @@ def figure(
     if references:
         ax.plot([], [], "kx", label=references[0].method)
     for m in methods:
-        ax.plot([], [], "o", color=colours[m], label=m)
-    if len(groups) > 1:
-        for g in groups:
-            ax.plot([], [], markers.get(g, "o"), color="0.5", label=g)
+        ax.plot([], [], "s", color=colours[m], label=m)
+    for g in groups:
+        ax.plot([], [], markers.get(g, "o"), color="0.5", label=f"layout: {g or 'the scene default'}")
+    ax.margins(0.08)
+    lo, hi = sorted(ax.get_ylim())
     for tol in TOLERANCES:
-        ax.axhline(tol, color="0.8", lw=0.8, ls="--")
+        if lo <= tol <= hi:
+            ax.axhline(tol, color="0.8", lw=0.8, ls="--")
     ax.set_xlabel("stepping time [s] (compilation excluded)")
-    ax.set_ylabel(f"|{error_name}|")
+    ax.set_ylabel(f"|{error_name}| [-]")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    readable_log_ticks(ax)
+    outside_legend(fig, ax)
     if title:
         ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, Path(path))
 
 
 def section(
@@ -289,22 +315,31 @@ def section(
     fig = figure(pts, figure_path, error, references, title="error against cost")
     caption = (
         f"The cheapest scheme for a given error: |{error}| against stepping time (wall time less compilation) for every completed case, "
-        "colour by method, marker by layout; the line is the Pareto front of the cases (lower left is better)."
+        "colour by method (a variant with its setting), marker by kind of layout (both in the legend); the line is the "
+        "Pareto front of the cases (lower left is better); dashed: the tolerances of the table."
     )
     failed = [c for c in configs if not c.all_completed]
     lines = ["## The cheapest scheme for a given error", "", f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
-    lines += [
-        "A configuration is a variant, a layout and a particle count; its seeds are its cases. "
-        "It ranks by its worst seed, and only when every seed completed; the mean over the seeds is the "
-        f"alternative ranking beside it. {len(configs)} configurations, {len(failed)} of them with a seed that did "
-        "not complete (not ranked).",
-        "",
-    ]
+    if _seeded(configs):
+        lines += [
+            "A configuration is a variant (with its setting of swept scheme values), a kind of layout and a particle count; its "
+            "seeds are its cases. It ranks by its worst seed, and only when every seed completed; the mean over the seeds is the "
+            f"alternative ranking beside it. {len(configs)} configurations, {len(failed)} of them with a seed that did "
+            "not complete (not ranked).",
+            "",
+        ]
+    else:
+        lines += [
+            "A configuration is a variant (with its setting of swept scheme values), a kind of layout and a particle count: "
+            f"one case each, as no seed is swept. {len(configs)} configurations, {len(failed)} of them did not complete (not ranked).",
+            "",
+        ]
     lines += table(configs, error)
     ranked = [Point(c.method, c.group, c.particles, c.cost, c.error_worst) for c in configs if c.all_completed]
     best = front(ranked)
     if best:
-        lines += ["", "On the front (worst seed against mean stepping time): " + "; ".join(
+        front_of = "worst seed against mean stepping time" if _seeded(configs) else "error against stepping time"
+        lines += ["", f"On the front ({front_of}): " + "; ".join(
             f"{p.method} ({p.group}, {p.particles} particles, {p.cost:.3g} s, {_percent(p.error)})" for p in best) + "."]
     for alt in alternatives:
         alt_configs = configurations(rows, alt)

@@ -1,9 +1,12 @@
 """Statistics over seeds, and the rules that decide a claim: pure functions of stored results.
 
 A study's cases fall into *layouts*: the cases with equal scene and run sweep values
-once every ``seed`` in them is set aside. Within a layout, the cases of one variant
-that differ only in their seeds are repetitions of one experiment (for a layout
-without seeds, a single case). This module gives, per layout:
+once every seed in them is set aside (a seed is a key its component declares with
+:func:`sphkit.contract.components.seed_field`). Within a layout, the other swept values
+(the scheme's, e.g. ``scheme.h_factor``) make *settings* (:func:`by_setting`): each value
+is its own experiment, compared variant against variant. Within a setting, the cases of
+one variant that differ only in their seeds are repetitions of one experiment (without
+seeds, a single case). This module gives, per layout and setting:
 
 - :func:`seed_statistics`: per variant and output time, the mean, standard deviation,
   smallest and largest value of each error over the seeds that reached that time;
@@ -24,13 +27,19 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "LAYOUT_PREFIXES",
     "SEED_KEY",
     "Spread",
     "Verdict",
     "by_layout",
+    "by_setting",
+    "coordinates",
     "decide",
     "format_time",
     "layout_label",
+    "series_label",
+    "setting_label",
+    "setting_of",
     "rule_statement",
     "seed_of",
     "seed_statistics",
@@ -38,57 +47,128 @@ __all__ = [
     "win_fractions",
 ]
 
-#: Sweep entries (at any depth of a swept value) with this name are seeds: repetitions.
+#: In results written before their sweep axes were recorded, a swept leaf of this name is a seed.
 SEED_KEY = "seed"
+#: Sweep keys under these prefixes set a case's layout (its group in the report); the others
+#: (the scheme's) are coordinates within a layout.
+LAYOUT_PREFIXES = ("scene.", "run.")
 
 
-def _without_seeds(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {k: _without_seeds(v) for k, v in value.items() if k != SEED_KEY}
+def _sweep_and_axes(case: Any) -> tuple[Mapping[str, Any], Mapping[str, Mapping[str, Any]]]:
+    """A case result's sweep and its recorded axes (a bare sweep mapping: no axes)."""
+    if isinstance(case, Mapping):
+        return case, {}
+    return case.sweep, getattr(case, "axes", None) or {}
+
+
+def _is_seed(path: str, axes: Mapping[str, Mapping[str, Any]]) -> bool:
+    if axes:
+        return bool(axes.get(path, {}).get("seed", False))
+    return path.rsplit(".", 1)[-1] == SEED_KEY  # results without recorded axes
+
+
+def _without_seeds(value: Any, path: str, axes: Mapping[str, Mapping[str, Any]]) -> Any:
+    if isinstance(value, Mapping) and value:
+        return {k: _without_seeds(v, f"{path}.{k}", axes) for k, v in value.items() if not _is_seed(f"{path}.{k}", axes)}
     return value
 
 
-def _seeds(value: Any, path: str = "") -> list[tuple[str, Any]]:
-    if isinstance(value, Mapping):
-        out = []
+def _leaves(value: Any, path: str, out: dict[str, Any]) -> None:
+    if isinstance(value, Mapping) and value:
         for k, v in value.items():
-            where = f"{path}.{k}" if path else str(k)
-            out += [(where, v)] if k == SEED_KEY else _seeds(v, where)
-        return out
-    return []
+            _leaves(v, f"{path}.{k}", out)
+    else:
+        out[path] = value
 
 
-def seed_of(sweep: Mapping[str, Any]) -> tuple[Any, ...]:
-    """The seed values of a case's sweep (``()`` for a case without one), in key order."""
-    found: list[tuple[str, Any]] = []
-    for key, value in sorted(sweep.items()):
-        found += [(key, value)] if key.rsplit(".", 1)[-1] == SEED_KEY else _seeds(value, key)
-    return tuple(v for _, v in sorted(found))
+def seed_of(case: Any) -> tuple[Any, ...]:
+    """The seed values of a case (a result, or its sweep mapping), in key order; ``()``
+    for a case without one. A seed is a key its component declares with
+    :func:`sphkit.contract.components.seed_field`."""
+    sweep, axes = _sweep_and_axes(case)
+    leaves: dict[str, Any] = {}
+    for key, value in sweep.items():
+        _leaves(value, str(key), leaves)
+    return tuple(v for path, v in sorted(leaves.items()) if _is_seed(path, axes))
 
 
-def layout_label(sweep: Mapping[str, Any]) -> str:
+def coordinates(case: Any) -> dict[str, Any]:
+    """Every swept value of a case that is not a seed, by sweep key (a swept mapping
+    without its seeds), in the sweep's order."""
+    sweep, axes = _sweep_and_axes(case)
+    out = {}
+    for key, value in sweep.items():
+        if _is_seed(str(key), axes):
+            continue
+        kept = _without_seeds(value, str(key), axes)
+        if kept != {}:
+            out[str(key)] = kept
+    return out
+
+
+def _value_text(v: Any) -> str:
+    if isinstance(v, Mapping):
+        return ", ".join(f"{a}={b}" for a, b in v.items())
+    return str(v)
+
+
+def layout_label(case: Any) -> str:
     """The label of a case's layout: its scene and run sweep values, seeds left out."""
-    kept = {
-        k: _without_seeds(v)
-        for k, v in sweep.items()
-        if k.startswith(("scene.", "run.")) and k.rsplit(".", 1)[-1] != SEED_KEY
-    }
+    kept = {k: v for k, v in coordinates(case).items() if k.startswith(LAYOUT_PREFIXES)}
     if not kept:
         return "all cases"
-    parts = []
-    for k, v in sorted(kept.items()):
-        if isinstance(v, Mapping):
-            v = ", ".join(f"{a}={b}" for a, b in v.items())
-        parts.append(f"{k} = {v}")
-    return "; ".join(parts)
+    return "; ".join(f"{k} = {_value_text(v)}" for k, v in sorted(kept.items()))
+
+
+def setting_of(case: Any) -> dict[str, Any]:
+    """The case's coordinates within its layout: the swept values outside the scene and
+    the run (the scheme's), seeds left out."""
+    return {k: v for k, v in coordinates(case).items() if not k.startswith(LAYOUT_PREFIXES)}
+
+
+def setting_label(setting: Mapping[str, Any]) -> str:
+    """``h_factor = 1.2, timestep.cfl = 0.05`` (``""`` for no setting)."""
+    return ", ".join(f"{k.removeprefix('scheme.')} = {_value_text(v)}" for k, v in setting.items())
+
+
+def series_label(case: Any, variant: str | None = None) -> str:
+    """The variant of a case with its setting: ``standard (h_factor = 1.2)``."""
+    name = variant if variant is not None else case.variant
+    text = setting_label(setting_of(case))
+    return f"{name} ({text})" if text else name
 
 
 def by_layout(results: Iterable[Any]) -> dict[str, list[Any]]:
     """The results grouped by :func:`layout_label`, in the order the layouts first appear."""
     groups: dict[str, list[Any]] = {}
     for r in results:
-        groups.setdefault(layout_label(r.sweep), []).append(r)
+        groups.setdefault(layout_label(r), []).append(r)
     return groups
+
+
+def _key(value: Any) -> str:
+    return repr(value) if not isinstance(value, Mapping) else repr(sorted((k, _key(v)) for k, v in value.items()))
+
+
+def _within(small: Mapping[str, Any], big: Mapping[str, Any]) -> bool:
+    return all(k in big and _key(big[k]) == _key(v) for k, v in small.items())
+
+
+def by_setting(results: Sequence[Any]) -> list[tuple[dict[str, Any], list[Any]]]:
+    """The results of one layout by setting, each setting with the cases that belong to it.
+
+    The settings are the cases' distinct settings that are not part of a larger one. A case
+    belongs to every setting that holds its own (a variant that does not take a swept key,
+    e.g. one that fixes it, is compared at each of that key's values). One setting (``{}``)
+    when nothing but the layout is swept.
+    """
+    own = [setting_of(r) for r in results]
+    distinct: list[dict[str, Any]] = []
+    for s in own:
+        if not any(_key(s) == _key(d) for d in distinct):
+            distinct.append(s)
+    maximal = [s for s in distinct if not any(len(d) > len(s) and _within(s, d) for d in distinct)]
+    return [(s, [r for r, mine in zip(results, own) if _within(mine, s)]) for s in maximal]
 
 
 def format_time(t: float) -> str:
@@ -133,7 +213,7 @@ class Spread:
 def _by_variant(results: Iterable[Any]) -> dict[str, dict[tuple[Any, ...], Any]]:
     out: dict[str, dict[tuple[Any, ...], Any]] = {}
     for r in results:
-        out.setdefault(r.variant, {})[seed_of(r.sweep)] = r
+        out.setdefault(r.variant, {}).setdefault(seed_of(r), r)
     return out
 
 
@@ -259,15 +339,15 @@ def _decide_one(rule: Any, measure: str, variants: Mapping[str, Mapping[tuple[An
     if any(math.isnan(v) for v in em + eo):
         return "not decidable", f"{measure} is missing at {at} in some seeds"
     if within is not None:
-        a, b = sum(em) / n, sum(eo) / n
-        gap = abs(a - b) / max(a, b) if max(a, b) > 0 else 0.0
+        mean_m, mean_o = sum(em) / n, sum(eo) / n
+        gap = abs(mean_m - mean_o) / max(mean_m, mean_o) if max(mean_m, mean_o) > 0 else 0.0
         cases = "one case each" if n == 1 else f"means over {n} cases"
         detail = (
-            f"|{measure}| {_pct(a)} against {_pct(b)}: they differ by {gap * 100:.1f} % of the larger "
+            f"|{measure}| {_pct(mean_m)} against {_pct(mean_o)}: they differ by {gap * 100:.1f} % of the larger "
             f"(allowed {within * 100:g} %; {cases})"
         )
         return ("holds" if gap <= within else "fails"), detail
-    diff = Spread.of([a - b for a, b in zip(em, eo)])
+    diff = Spread.of([x - y for x, y in zip(em, eo)])
     sa, sb = Spread.of(em), Spread.of(eo)
     assert diff is not None and sa is not None and sb is not None
     spread = max(sa.std, sb.std)

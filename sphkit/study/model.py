@@ -284,7 +284,7 @@ class RunConfig(_Model):
     (defaults: ``[t_end]`` and ``t_end / 200``).
     """
 
-    t_end: float = Field(gt=0, description="simulated end time (s)")
+    t_end: float = Field(gt=0, description="simulated end time [s]")
     output_times: list[Annotated[float, Field(gt=0)]] = Field(
         default_factory=list, min_length=1, description="times of the snapshots and metrics"
     )
@@ -381,8 +381,9 @@ class OutputsConfig(_Model):
 
 
 class ClaimRule(_Model):
-    """A rule of the report's section "The paper's claim", decided per layout (the cases
-    of one sweep group, their seeds as repetitions); see :mod:`sphkit.results.report`.
+    """A rule of the report's section "The paper's claim", decided per layout and per
+    setting of the swept scheme values (the cases of one sweep group, their seeds as
+    repetitions); see :mod:`sphkit.results.report`.
 
     ``beats``: ``method`` beats ``other`` if its ``|measure|`` at ``time`` is lower in at
     least ``at_least`` of every ``of`` seeds (a seed where only ``other`` stopped early
@@ -435,6 +436,14 @@ class SweepConfig(_Model):
 
     ``product`` is a cross product; ``zip`` lists go together element by element
     (equal lengths). The two combine by cross product.
+
+    What a swept key is to the report and the Datasets comes from the parameter that
+    takes it: a key its component declares a seed (``seed_field``, e.g. a random
+    layout's ``seed``) makes repetitions of one experiment, given as a mean and spread;
+    any other is an axis. Scene and run keys make the report's layouts (its sections);
+    scheme keys (e.g. ``scheme.h_factor``) are coordinates within a layout, with a line
+    style and marker of their own in every figure, a column in the tables, and claims
+    decided at each value.
     """
 
     product: dict[str, SweepValues] = Field(default_factory=dict)
