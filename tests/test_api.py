@@ -71,7 +71,7 @@ def test_snapshots_as_meshio_meshes_and_xarray_datasets(ran):
     np.testing.assert_array_equal(one["v"].isel(time=0).values, case.snapshot(0).v)
 
     ds = results.to_xarray()
-    assert dict(ds.sizes) == {"case": 4, "time": 3, "particle": 317, "dim": 2}
+    assert dict(ds.sizes) == {"case": 4, "time": 3, "particle": 317, "dim": 2, "dim2": 2}
     assert list(ds["case"].values) == list(results.summary["case"]) or set(ds["case"].values) == set(results)
     assert set(ds["variant"].values) == {"standard", "corrected"} and set(ds["status"].values) == {"completed"}
     np.testing.assert_array_equal(ds["density"].sel(case=case.id, time=2.0e-4).values, snap["density"])

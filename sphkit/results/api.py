@@ -14,7 +14,8 @@
     case = results.variant("corrected")[0]
     case.series                                     # a DataFrame: one row per recorded time
     case.snapshot(-1).x, case.mesh(-1)              # the last particles: [n, dim] array, meshio.Mesh
-    results.to_xarray()                             # case x time x particle, as an xarray Dataset
+    results.to_xarray()                             # case x time x particle, as an xarray Dataset;
+                                                    # the swept values are coordinates along case
 
 Everything here is a thin layer over :mod:`sphkit.study`, :mod:`sphkit.run`
 and the files a run writes; see ``docs/python_api.md``.
@@ -27,21 +28,24 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
+import yaml
 
 from sphkit.contract.errors import SphkitError
 from sphkit.contract.output import read_json, read_mesh, read_table, read_vtu
 from sphkit.contract.registry import build_registry, import_plugin_modules
 from sphkit.results.report import write_report
+from sphkit.results.verdicts import SEED_KEY
 from sphkit.run.case import run_case as _run_case
 from sphkit.run.casedir import PROVENANCE_FILE, STATUS_FILE, case_directory
 from sphkit.run.progress import StudyProgress
 from sphkit.run.scheduler import run_study as _run
 from sphkit.study import instantiate, read_yaml
 from sphkit.study import load_study as _load
+from sphkit.study.axes import sweep_leaves
 from sphkit.study.diagnostics import did_you_mean
 
 __all__ = [
@@ -63,9 +67,10 @@ class Snapshot:
     """The particles of a case at one output time.
 
     ``points`` is ``[n, 3]`` as stored (2D runs have z = 0); ``x`` is the
-    positions in the case's dimension; ``data`` holds the point arrays
-    (``velocity [n, 3]``, ``density``, ``pressure``, ``mass``, ``id``), also
-    reachable as ``snapshot["density"]``.
+    positions in the case's dimension; ``data`` holds the point arrays as stored
+    (``velocity [n, 3]``, ``density``, ``pressure``, ``mass``, ``h``, ``id`` and the
+    fields the scheme's components add, e.g. ``c``, ``volume``, ``gradv [n, dim * dim]``),
+    also reachable as ``snapshot["density"]``.
     """
 
     t: float
@@ -90,40 +95,203 @@ class Snapshot:
         return self.data[name]
 
 
-#: The point arrays of a snapshot that become variables of an xarray Dataset (vectors get a
-#: ``dim`` axis); ``id`` is the ``particle`` coordinate.
-_DATASET_VARIABLES = {"points": "x", "velocity": "v", "density": "density", "pressure": "pressure", "mass": "mass"}
+#: Stored point arrays that take another name in a Dataset (``points`` are the positions);
+#: ``id`` is not a variable: it numbers the particles, as the ``particle`` coordinate does.
+_RENAMED = {"points": "x", "velocity": "v"}
+_NOT_VARIABLES = frozenset({"id"})
+
+#: Unit and description of the fields sphkit's own components store, by variable name (the
+#: snapshots do not record them). Mass and volume are per metre of depth in 2D (per square
+#: metre of cross-section in 1D): see :func:`_variable_attrs`.
+_FIELDS: dict[str, tuple[str, str]] = {
+    "x": ("m", "position"),
+    "v": ("m/s", "velocity"),
+    "density": ("kg/m^3", "density"),
+    "pressure": ("Pa", "pressure"),
+    "mass": ("kg", "mass"),
+    "volume": ("m^3", "particle volume m / rho of the last evaluation"),
+    "h": ("m", "smoothing length"),
+    "c": ("m/s", "sound speed"),
+    "vstar": ("m/s", "filtered advection velocity (XSPH)"),
+    "gradv": ("1/s", "velocity gradient dv_a/dx_b (dim: a, dim2: b)"),
+    "tau": ("Pa", "viscous stress"),
+    "p_over_rho2": ("m^5/(kg s^2)", "p / rho^2 of the last evaluation"),
+    "rho_summation": ("kg/m^3", "kernel sum of the masses, before it replaces the density"),
+    "rho_shepard": ("kg/m^3", "Shepard-filtered density, before it replaces the density"),
+    "dv_transport": ("m/s", "transport velocity less the velocity"),
+}
+#: Per particle and per metre of depth (2D) or square metre of cross-section (1D).
+_EXTENSIVE = {"mass": ("kg/m^2", "kg/m", "kg"), "volume": ("m", "m^2", "m^3")}
 
 
-def _snapshot_dataset(snaps: Sequence[Snapshot], times: Sequence[float] | None = None) -> Any:
-    """The snapshots of one case as an xarray Dataset ``(time, particle[, dim])``; with
-    ``times``, on those times (NaN where the case has no snapshot)."""
+def _variable_attrs(name: str, dim: int) -> dict[str, str]:
+    """``units`` and ``description`` of a variable, where sphkit knows them (``{}`` else).
+
+    A 2D run's particle is a prism of unit depth: its mass is in kg/m and its volume in m^2,
+    so that ``mass / volume`` is a density in kg/m^3 in every dimension.
+    """
+    if name not in _FIELDS:
+        return {}
+    units, description = _FIELDS[name]
+    if name in _EXTENSIVE and dim < 3:
+        units = _EXTENSIVE[name][dim - 1]
+        description += " (per metre of depth)" if dim == 2 else " (per square metre of cross-section)"
+    return {"units": units, "description": description}
+
+
+#: What a stored point array is, as a component's :class:`~sphkit.contract.components.FieldSpec`
+#: declares it: ``"scalar"``, ``"vector"`` (``dim`` columns), ``"tensor"`` (``dim * dim``,
+#: row-major) or a number of columns.
+_FieldShape = Literal["scalar", "vector", "tensor"] | int
+
+
+def _stored_shape(name: str, arr: np.ndarray, dim: int) -> _FieldShape:
+    """The shape of a stored array: a vector of a 2D or 1D run is padded to 3 components
+    (zero past ``dim``: a 3-column array with other values there is 3 columns of its own),
+    a tensor has ``dim * dim``."""
+    if name == "points":
+        return "vector"
+    width = 1 if arr.ndim == 1 else int(np.prod(arr.shape[1:]))
+    if width == 1:
+        return "scalar"
+    if dim > 1 and width == dim * dim:
+        return "tensor"
+    if width == dim or (width == 3 and not np.any(arr.reshape(len(arr), -1)[:, dim:])):
+        return "vector"
+    return width
+
+
+@dataclass(frozen=True)
+class _Variable:
+    """How a stored point array becomes a variable ``(time, particle, ...)`` of a Dataset."""
+
+    source: str
+    name: str
+    shape: _FieldShape
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        """The dimensions after ``(time, particle)``."""
+        if isinstance(self.shape, int):
+            return (f"{self.name}_component",)
+        return {"scalar": (), "vector": ("dim",), "tensor": ("dim", "dim2")}[self.shape]
+
+    def sizes(self, dim: int) -> tuple[int, ...]:
+        """The sizes of :attr:`dims` in a run of dimension ``dim``."""
+        if isinstance(self.shape, int):
+            return (self.shape,)
+        return {"scalar": (), "vector": (dim,), "tensor": (dim, dim)}[self.shape]
+
+    def values(self, snap: Snapshot) -> np.ndarray | None:
+        """The array of ``snap`` in this variable's trailing shape (NaN past what it stores);
+        ``None`` when the snapshot does not hold it."""
+        arr = snap.points if self.source == "points" else snap.data.get(self.source)
+        if arr is None:
+            return None
+        flat = np.asarray(arr, dtype=np.float64).reshape(len(arr), -1)
+        sizes = self.sizes(snap.dim)
+        width = int(np.prod(sizes))  # a vector's first dim columns, of the 3 stored
+        out = np.full((len(arr), width), np.nan)
+        out[:, : min(width, flat.shape[1])] = flat[:, :width]
+        return out.reshape(len(arr), *sizes)
+
+
+def _variables(snaps: Iterable[Snapshot]) -> list[_Variable]:
+    """The variables the stored arrays of ``snaps`` make, in the order they are stored.
+
+    An array read as a vector in one snapshot and as three columns in another is three
+    columns; other disagreements (cases of different dimensions) keep the first reading.
+    """
+    shapes: dict[str, _FieldShape] = {}
+    for snap in snaps:
+        for source, arr in [("points", snap.points), *snap.data.items()]:
+            if source in _NOT_VARIABLES:
+                continue
+            shape = _stored_shape(source, arr, snap.dim)
+            before = shapes.setdefault(source, shape)
+            if before != shape and isinstance(shape, int):
+                shapes[source] = max(shape, before) if isinstance(before, int) else shape
+    return [_Variable(source, _RENAMED.get(source, source), shape) for source, shape in shapes.items()]
+
+
+def _snapshot_dataset(
+    snaps: Sequence[Snapshot], times: Sequence[float] | None = None, variables: Sequence[_Variable] | None = None
+) -> Any:
+    """The snapshots of one case as an xarray Dataset ``(time, particle, ...)``, one variable
+    per stored array (:func:`_variables`, or ``variables``: NaN where the case does not store
+    one); with ``times``, on those times (NaN where the case has no snapshot)."""
     import xarray as xr  # here: xarray takes half a second to import and only these views need it
 
     dim = snaps[0].dim if snaps else 2
     n = snaps[0].n if snaps else 0
     times = [s.t for s in snaps] if times is None else list(times)
+    variables = _variables(snaps) if variables is None else variables
     by_time = {_time_key(s.t): s for s in snaps}
     arrays: dict[str, Any] = {}
-    for source, name in _DATASET_VARIABLES.items():
-        vector = source in ("points", "velocity")
-        shape = (len(times), n, dim) if vector else (len(times), n)
-        values = np.full(shape, np.nan)
+    for var in variables:
+        values = np.full((len(times), n, *var.sizes(dim)), np.nan)
         for k, t in enumerate(times):
             snap = by_time.get(_time_key(t))
-            if snap is None:
-                continue
-            arr = snap.points if source == "points" else snap.data.get(source)
-            if arr is not None:
-                values[k] = arr[:, :dim] if vector else arr
-        dims = ("time", "particle", "dim") if vector else ("time", "particle")
-        arrays[name] = (dims, values)
-    coords = {"time": np.asarray(times, dtype=np.float64), "particle": np.arange(n), "dim": list("xyz"[:dim])}
+            stored = var.values(snap) if snap is not None else None
+            if stored is not None:
+                values[k] = stored
+        arrays[var.name] = (("time", "particle", *var.dims), values, _variable_attrs(var.name, dim))
+    axis = list("xyz"[:dim])
+    coords: dict[str, Any] = {"time": np.asarray(times, dtype=np.float64), "particle": np.arange(n), "dim": axis}
+    if any(var.shape == "tensor" for var in variables):
+        coords["dim2"] = axis
+    for var in variables:
+        if isinstance(var.shape, int):
+            coords[var.dims[0]] = np.arange(var.shape)
     return xr.Dataset(arrays, coords=coords)
 
 
 def _time_key(t: float) -> float:
     return round(float(t), 12)
+
+
+def _sweep_coordinates(records: Sequence[Mapping[str, Any]]) -> dict[str, tuple[np.ndarray, dict[str, Any]]]:
+    """One coordinate per leaf of the cases' sweeps (status records), by dotted path: its
+    values, one per record, and its ``attrs``.
+
+    Numbers keep their dtype when every case has them and are ``float64`` with NaN for the
+    cases without; anything else is text, ``""`` for the cases without. ``attrs`` are
+    ``description``, ``seed`` (1 for a seed, 0 for an axis) and, where the parameter declares
+    one, ``units`` (:func:`sphkit.study.axes.sweep_axes`). In results written before the
+    axes were recorded, a leaf named ``seed`` is a seed and no leaf has a unit.
+    """
+    leaves = [sweep_leaves(r.get("sweep") or {}) for r in records]
+    axes = [r.get("axes") or {} for r in records]
+    out: dict[str, tuple[np.ndarray, dict[str, Any]]] = {}
+    for path in dict.fromkeys(p for case in leaves for p in case):
+        recorded = [a[path] for a in axes if path in a]
+        seed = any(bool(a.get("seed")) for a in recorded) if recorded else path.rsplit(".", 1)[-1] == SEED_KEY
+        attrs: dict[str, Any] = {
+            "description": next((str(a["description"]) for a in recorded if a.get("description")), ""),
+            "seed": int(seed),
+        }
+        unit = next((str(a["unit"]) for a in recorded if a.get("unit")), None)
+        if unit is not None:
+            attrs["units"] = unit
+        out[path] = (_coordinate_values([case.get(path) for case in leaves]), attrs)
+    return out
+
+
+def _coordinate_values(values: Sequence[Any]) -> np.ndarray:
+    """``values`` (``None`` where a case has none) as one array: see :func:`_sweep_coordinates`."""
+    present = [v for v in values if v is not None]
+    if all(isinstance(v, int | float | np.number) for v in present):
+        if len(present) == len(values):
+            return np.asarray(present)
+        return np.array([np.nan if v is None else float(v) for v in values])
+    return np.array(["" if v is None else _coordinate_text(v) for v in values], dtype=str)
+
+
+def _coordinate_text(value: Any) -> str:
+    """A swept value as text: a list (e.g. of corrections) in YAML's flow style."""
+    if isinstance(value, list | tuple | Mapping):
+        return str(yaml.safe_dump(value, default_flow_style=True, sort_keys=False, width=10**6)).strip()
+    return str(value)
 
 
 # -- results of one case and of a study ------------------------------------------------------------
@@ -237,10 +405,19 @@ class CaseResults:
 
     def to_xarray(self) -> Any:
         """Every snapshot of the case as an xarray Dataset with dimensions ``time``,
-        ``particle`` and ``dim``: ``x`` and ``v`` ``(time, particle, dim)``, ``density``,
-        ``pressure`` and ``mass`` ``(time, particle)``."""
+        ``particle`` and ``dim``: one variable per stored point array, ``x`` and ``v``
+        ``(time, particle, dim)``, ``density``, ``pressure``, ``mass``, ``h``, ``c``, ...
+        ``(time, particle)``, a tensor such as ``gradv`` ``(time, particle, dim, dim2)``,
+        with ``units`` in their ``attrs`` where known.
+
+        Each swept value of the case is a scalar coordinate named by its dotted path
+        (``scene.layout.dx``), with ``units``, ``description`` and ``seed`` in its ``attrs``,
+        so that ``xr.concat(datasets, "case")`` makes them coordinates along ``case``;
+        ``case``, ``variant`` and ``status`` are in the Dataset's ``attrs``.
+        """
         ds = _snapshot_dataset(self.snapshots())
-        return ds.assign_attrs(case=self.id, variant=self.variant, status=self.status)
+        swept = {name: ((), values[0], attrs) for name, (values, attrs) in _sweep_coordinates([self.status_record]).items()}
+        return ds.assign_coords(swept).assign_attrs(case=self.id, variant=self.variant, status=self.status)
 
     def __repr__(self) -> str:
         return f"CaseResults({self.id!r}, status={self.status!r})"
@@ -317,9 +494,15 @@ class StudyResults(Mapping[str, CaseResults]):
 
         ``time`` holds 0 and the output times of the cases; a case that did not reach a
         time has NaN there (the last good state of a stopped case is in its own
-        :meth:`CaseResults.to_xarray`). ``variant`` and ``status`` are coordinates along
-        ``case``. The cases must have the same particle count; :meth:`datasets` gives one
-        Dataset per case otherwise.
+        :meth:`CaseResults.to_xarray`). The variables are the stored point arrays, as in
+        :meth:`CaseResults.to_xarray`; one that some cases do not store is NaN for those.
+
+        Coordinates along ``case``: ``variant``, ``status`` and every leaf of the cases'
+        sweeps by its dotted path (``scheme.h_factor``, ``scene.layout.dx``,
+        ``scene.layout.seed``), with ``attrs`` ``description``, ``seed`` (1 for a seed, 0 for
+        an axis) and, where the parameter declares one, ``units``. A case that does not
+        sweep a leaf has NaN there (numbers) or ``""`` (text). The cases must have the same
+        particle count; :meth:`datasets` gives one Dataset per case otherwise.
         """
         import xarray as xr  # here: xarray takes half a second to import and only these views need it
 
@@ -341,11 +524,18 @@ class StudyResults(Mapping[str, CaseResults]):
         for c in chosen:
             times |= {_time_key(t) for t in c.config.get("run", {}).get("output_times", [])}
         grid = sorted(times)
-        parts = [_snapshot_dataset(snaps[c.id], grid) for c in chosen if snaps[c.id]]
         kept = [c for c in chosen if snaps[c.id]]
-        ds = xr.concat(parts, dim="case")
+        if not kept:
+            statuses = ", ".join(sorted({c.status for c in chosen}))
+            raise SphkitError(f"{self.directory}: none of the {len(chosen)} case(s) has snapshots (status: {statuses})")
+        variables = _variables(s for c in kept for s in snaps[c.id])
+        parts = [_snapshot_dataset(snaps[c.id], grid, variables) for c in kept]
+        # every part has every variable; attrs that differ between the parts (units of a
+        # mass in cases of different dimensions) are dropped rather than taken from one
+        ds = xr.concat(parts, dim="case", data_vars="all", coords="minimal", compat="equals", join="outer", combine_attrs="drop_conflicts")
+        swept = {name: ("case", values, attrs) for name, (values, attrs) in _sweep_coordinates([c.status_record for c in kept]).items()}
         return ds.assign_coords(
-            case=[c.id for c in kept], variant=("case", [c.variant for c in kept]), status=("case", [c.status for c in kept])
+            case=[c.id for c in kept], variant=("case", [c.variant for c in kept]), status=("case", [c.status for c in kept]), **swept
         )
 
     def datasets(self, cases: Iterable[str] | None = None) -> list[Any]:
