@@ -8,50 +8,10 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
-from tiny_study import write_study
-
 from sphkit.run.casedir import TIMING_COLUMNS, CaseResult, collect_results, write_status
-
-#: One case in a fresh process; prints its summary row's timings and the seconds ``run_case`` took.
-RUN_ONE = textwrap.dedent(
-    """
-    import json, sys, time
-    import numba
-    numba.set_num_threads(1)
-    import sphkit
-    from sphkit.run.casedir import collect_results
-    t0 = time.perf_counter()
-    sphkit.run_case(sys.argv[1], "standard", sys.argv[2])
-    elapsed = time.perf_counter() - t0
-    row = collect_results(sys.argv[2])[0].summary_row()
-    print(json.dumps({k: row[k] for k in ("status", "wall_time_s", "startup_s", "compile_s")} | {"elapsed": elapsed}))
-    """
-)
-
-
-def _run_one(study: Path, out: Path, cache: Path) -> dict[str, float]:
-    env = {k: v for k, v in os.environ.items() if k not in ("SPHKIT_NO_JIT_CACHE", "NUMBA_DISABLE_JIT")}
-    env["NUMBA_CACHE_DIR"] = str(cache)  # fresh: the first process compiles and saves, the second loads
-    done = subprocess.run([sys.executable, "-c", RUN_ONE, str(study), str(out)], capture_output=True, text=True, env=env, timeout=300)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
-def test_a_cold_case_costs_what_a_warm_one_costs(tmp_path):
-    study = write_study(tmp_path, name="cost", sweep=None)
-    cold = _run_one(study, tmp_path / "cold", tmp_path / "numba-cache")
-    warm = _run_one(study, tmp_path / "warm", tmp_path / "numba-cache")
-    assert cold["status"] == warm["status"] == "completed"
-    assert cold["compile_s"] > 0.5, cold  # the stepping met code that start-up did not compile
-    assert cold["compile_s"] > 2 * warm["compile_s"], (cold, warm)
-    # the cost: the stepping alone, the same cold and warm (generous: a shared 2-core machine)
-    assert cold["wall_time_s"] <= warm["wall_time_s"] * 1.5 + 0.1, (cold, warm)
-    # start-up, compilation and stepping account for the time the cold run took longer
-    extra = cold["elapsed"] - warm["elapsed"]
-    explained = sum(cold[k] - warm[k] for k in ("startup_s", "compile_s", "wall_time_s"))
-    assert extra > 0.5 and abs(extra - explained) <= 0.2 * extra + 0.3, (cold, warm)
 
 
 def test_compile_time_is_a_timing_column_read_back_from_the_status(tmp_path):
@@ -70,3 +30,69 @@ def test_compile_time_is_a_timing_column_read_back_from_the_status(tmp_path):
     del status["compile_time"]
     (case / "status.json").write_text(json.dumps(status))
     assert collect_results(tmp_path)[0].compile_time == 0.0
+
+
+#: Two variants of one scheme, the first 4x cheaper (4x fewer steps) and both below 10 %:
+#: the cheapest below 10 % is "fast", unless the compilation the first case does is counted.
+PARETO_STUDY = textwrap.dedent(
+    """
+    study: order
+    scene: {name: elliptical_drop, layout: {kind: lattice, dx: 0.1}}
+    scheme:
+      kernel: cubic_spline
+      h_factor: 1.3
+      eos: {name: tait, B: 285.714e6, gamma: 7}
+      formulation: symmetric
+      viscosity: {name: monaghan_artificial, alpha: 0.01}
+      corrections: [xsph]
+      integrator: predictor_corrector
+    variants:
+      fast: {timestep: {cfl: 0.4}}
+      slow: {timestep: {cfl: 0.1}}
+    run: {t_end: 1.0e-3, output_times: [1.0e-3]}
+    outputs: {snapshots: none}
+    """
+)
+
+
+def _cheapest_rows(report: Path) -> list[str]:
+    """The Pareto table's rows: tolerance and the cheapest configuration's name."""
+    text = report.read_text()
+    table = text[text.index("## The cheapest scheme for a given error") :]
+    return [" | ".join(line.split(" | ")[:2]) for line in table.splitlines() if line.startswith("| ") and " % | " in line][:3]
+
+
+def test_a_cold_study_costs_what_a_warm_one_costs_and_gives_the_same_pareto_answers(tmp_path):
+    """The study run twice, with numba's cache empty (its first case compiles everything) and
+    full: the same costs, the same cheapest scheme, and the compilation in its own column."""
+    study = tmp_path / "order.yaml"
+    study.write_text(PARETO_STUDY)
+    env = {k: v for k, v in os.environ.items() if k not in ("SPHKIT_NO_JIT_CACHE", "NUMBA_DISABLE_JIT")}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")  # fresh: "fast", run first, compiles everything
+    rows, cases, elapsed = {}, {}, {}
+    for run in ("cold", "warm"):
+        t0 = time.perf_counter()
+        done = subprocess.run(
+            [sys.executable, "-m", "sphkit.cli", "study", "run", str(study), "--output", str(tmp_path / run), "--workers", "1", "--threads", "1"],
+            capture_output=True, text=True, env=env, timeout=600,
+        )
+        elapsed[run] = time.perf_counter() - t0
+        assert done.returncode == 0, done.stdout + done.stderr
+        rows[run] = _cheapest_rows(tmp_path / run / "report.md")
+        cases[run] = {r.variant: r for r in collect_results(tmp_path / run)}
+        assert all(r.status == "completed" for r in cases[run].values())
+    cold, warm = cases["cold"]["fast"], cases["warm"]["fast"]
+    assert cold.compile_time > 0.5, cold  # the stepping met code that start-up did not compile
+    assert cold.compile_time > 2 * warm.compile_time, (cold.compile_time, warm.compile_time)
+    for variant in ("fast", "slow"):  # the cost: the stepping alone (generous: a shared 2-core machine)
+        a, b = cases["cold"][variant].wall_time, cases["warm"][variant].wall_time
+        assert a <= b * 1.5 + 0.1, (variant, a, b)
+    # the compiling case is still the cheaper one, so the answers are the same
+    assert all(c["fast"].wall_time < c["slow"].wall_time for c in cases.values())
+    assert rows["cold"] == rows["warm"] and rows["cold"][0] == "| 1 % | fast", rows
+    # start-up, compilation and stepping account for the time the cold run took longer
+    extra = elapsed["cold"] - elapsed["warm"]
+    explained = sum(
+        getattr(cases["cold"][v], k) - getattr(cases["warm"][v], k) for v in ("fast", "slow") for k in ("startup_time", "compile_time", "wall_time")
+    )
+    assert extra > 0.5 and abs(extra - explained) <= 0.25 * extra + 0.5, (extra, explained)
