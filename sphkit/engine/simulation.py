@@ -466,6 +466,10 @@ class Simulation:
         outcome.snapshots.append((0.0, view0))
         outcome.last_good = view0
         outcome.summary["energy_balance"] = self.initial_energy_balance
+        # a reference that is computed once and kept (the drop's ODE solution) is computed
+        # now, before the stepping's clock starts: it is start-up, not the scheme's cost
+        if self.setup.reference is not None:
+            self.setup.reference(float(t_end))
         loop.compile_before = jit_seconds() - jit_entry
         with self._threads(), CoreShare() as cores:
             return self._loop(loop, outcome, max_steps, max_wall_time, progress, checkpoint, cores)
