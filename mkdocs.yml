@@ -22,6 +22,7 @@ nav:
   - Command line: cli.md
   - Python API: python_api.md
   - "Analysing a study": analysis-example.md
+  - "The report's figures": report-figures.md
   - Validation: validation.md
   - Hard cases: hard_cases.md
   - Benchmarks: benchmarks.md
