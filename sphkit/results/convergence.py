@@ -61,6 +61,7 @@ from numpy.typing import ArrayLike
 from sphkit.contract.errors import SphkitError
 from sphkit.contract.output import read_table
 from sphkit.results.verdicts import coordinates, format_time
+from sphkit.study.axes import sweep_leaves
 
 if TYPE_CHECKING:
     from sphkit.run.casedir import CaseResult
@@ -263,20 +264,9 @@ def verdict(spacings: Sequence[float], errors: Sequence[float], *, of: str = "er
 # -- the series -------------------------------------------------------------------------------
 
 
-def _leaves(value: Any, path: str, out: dict[str, Any]) -> None:
-    if isinstance(value, Mapping) and value:
-        for k, v in value.items():
-            _leaves(v, f"{path}.{k}", out)
-    else:
-        out[path] = value
-
-
 def _sweep_values(result: CaseResult) -> dict[str, Any]:
     """The sweep's values by dotted path, seeds left out."""
-    out: dict[str, Any] = {}
-    for key, value in coordinates(result).items():
-        _leaves(value, key, out)
-    return out
+    return sweep_leaves(coordinates(result))
 
 
 def _hashable(value: Any) -> Any:

@@ -49,6 +49,7 @@ from sphkit.contract.registry import Registry
 from sphkit.run.casedir import CaseResult, collect_results
 from sphkit.contract.scene import ReportHints
 from sphkit.study import ComponentSpec, instantiate, read_yaml
+from sphkit.study.axes import sweep_leaves
 from sphkit.study.model import ClaimRule
 from sphkit.results.figures import outside_legend, readable_log_ticks, series_styles, style_of
 from sphkit.results.verdicts import (
@@ -373,28 +374,11 @@ def _axis_columns(cases: list[_Case]) -> list[tuple[str, str]]:
 
 def _leaf_values(c: _Case) -> dict[str, Any]:
     """A case's swept values by leaf path, seeds included."""
-    out: dict[str, Any] = {}
-
-    def walk(path: str, value: Any) -> None:
-        if isinstance(value, Mapping) and value:
-            for k, v in value.items():
-                walk(f"{path}.{k}", v)
-        else:
-            out[path] = value
-
-    for key, value in c.result.sweep.items():
-        walk(str(key), value)
-    return out
+    return sweep_leaves(c.result.sweep)
 
 
 def _seed_paths(c: _Case) -> set[str]:
-    kept: dict[str, Any] = {}
-    for key, value in coordinates(c.result).items():
-        if isinstance(value, Mapping):
-            kept.update({f"{key}.{k}": v for k, v in value.items()})
-        else:
-            kept[key] = value
-    return set(_leaf_values(c)) - set(kept)
+    return set(_leaf_values(c)) - set(sweep_leaves(coordinates(c.result)))
 
 
 def _distinct_texts(values: Sequence[float | None], digits: int = 3) -> list[str]:

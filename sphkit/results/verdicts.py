@@ -26,6 +26,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from sphkit.study.axes import sweep_leaves
+
 __all__ = [
     "LAYOUT_PREFIXES",
     "SEED_KEY",
@@ -73,22 +75,12 @@ def _without_seeds(value: Any, path: str, axes: Mapping[str, Mapping[str, Any]])
     return value
 
 
-def _leaves(value: Any, path: str, out: dict[str, Any]) -> None:
-    if isinstance(value, Mapping) and value:
-        for k, v in value.items():
-            _leaves(v, f"{path}.{k}", out)
-    else:
-        out[path] = value
-
-
 def seed_of(case: Any) -> tuple[Any, ...]:
     """The seed values of a case (a result, or its sweep mapping), in key order; ``()``
     for a case without one. A seed is a key its component declares with
     :func:`sphkit.contract.components.seed_field`."""
     sweep, axes = _sweep_and_axes(case)
-    leaves: dict[str, Any] = {}
-    for key, value in sweep.items():
-        _leaves(value, str(key), leaves)
+    leaves = sweep_leaves(sweep)
     return tuple(v for path, v in sorted(leaves.items()) if _is_seed(path, axes))
 
 
