@@ -117,7 +117,7 @@ def test_the_claim_rules_decide_per_layout_with_their_numbers(study_dir):
     (measure, outcome, detail), = v.also
     assert (measure, outcome) == ("ab_error_extent", "fails") and "lower in 0 of 8" in detail  # the fit reverses it
     v = decide(BEATS, lattice, "lattice")
-    assert v.outcome == "holds" and "lower in 1 of 1 seed (needs 1)" in v.detail
+    assert v.outcome == "holds" and "lower in 1 of 1 case (needs 1)" in v.detail
     v = decide(ALIKE, random, "random")
     assert v.outcome == "not decidable" and v.detail.startswith("hybrid unstable in 3 of 8 seeds")
     assert decide(ALIKE, lattice, "lattice").detail == "no case of hybrid in this layout"

@@ -315,7 +315,10 @@ def _decide_one(rule: Any, measure: str, variants: Mapping[str, Mapping[tuple[An
         means = ", ".join(
             f"mean |{measure}| of {name} {_pct(sp.mean)} over {sp.n}" for name, sp in ((rule.method, a), (rule.other, b)) if sp
         )
-        seeds_word = "seed" if n == 1 else "seeds"
+        if all(s == () for s in seeds):  # no seed swept: one case of each
+            seeds_word = "case" if n == 1 else "cases"
+        else:
+            seeds_word = "seed" if n == 1 else "seeds"
         detail = f"lower in {wins} of {n} {seeds_word} (needs {need})" + (f"; {means}" if means else "") + (f"; {stops}" if stops else "")
         return ("holds" if wins >= need else "fails"), detail
     unstable = [(name, lost) for name, lost in not_reached.items() if lost]
