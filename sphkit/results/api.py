@@ -38,7 +38,7 @@ from sphkit.contract.errors import SphkitError
 from sphkit.contract.output import read_json, read_mesh, read_table, read_vtu
 from sphkit.contract.registry import build_registry, import_plugin_modules
 from sphkit.results.report import write_report
-from sphkit.results.verdicts import SEED_KEY
+from sphkit.results.verdicts import is_seed
 from sphkit.run.case import run_case as _run_case
 from sphkit.run.casedir import PROVENANCE_FILE, STATUS_FILE, case_directory
 from sphkit.run.progress import StudyProgress
@@ -265,7 +265,7 @@ def _sweep_coordinates(records: Sequence[Mapping[str, Any]]) -> dict[str, tuple[
     out: dict[str, tuple[np.ndarray, dict[str, Any]]] = {}
     for path in dict.fromkeys(p for case in leaves for p in case):
         recorded = [a[path] for a in axes if path in a]
-        seed = any(bool(a.get("seed")) for a in recorded) if recorded else path.rsplit(".", 1)[-1] == SEED_KEY
+        seed = any(is_seed(path, a) for a in axes if path in a) if recorded else is_seed(path, {})
         attrs: dict[str, Any] = {
             "description": next((str(a["description"]) for a in recorded if a.get("description")), ""),
             "seed": int(seed),

@@ -58,6 +58,7 @@ from sphkit.results.verdicts import (
     by_setting,
     coordinates,
     decide,
+    is_seed,
     format_time,
     layout_label,
     rule_statement,
@@ -362,11 +363,10 @@ def _axis_columns(cases: list[_Case]) -> list[tuple[str, str]]:
     coordinate (with its unit), then the seeds."""
     leaves: dict[str, tuple[bool, str | None]] = {}
     for c in cases:
-        for path, value in _leaf_values(c).items():
-            info = c.result.axes.get(path, {})
-            leaves.setdefault(path, (path in _seed_paths(c), info.get("unit")))
+        for path in _leaf_values(c):
+            leaves.setdefault(path, (is_seed(path, c.result.axes), c.result.axes.get(path, {}).get("unit")))
     out = []
-    for path, (seed, unit) in sorted(leaves.items(), key=lambda kv: kv[1][0]):
+    for path, (_, unit) in sorted(leaves.items(), key=lambda kv: kv[1][0]):
         short = path.split(".", 1)[1] if "." in path else path
         out.append((path, short + (f" [{unit}]" if unit else "")))
     return out
@@ -375,10 +375,6 @@ def _axis_columns(cases: list[_Case]) -> list[tuple[str, str]]:
 def _leaf_values(c: _Case) -> dict[str, Any]:
     """A case's swept values by leaf path, seeds included."""
     return sweep_leaves(c.result.sweep)
-
-
-def _seed_paths(c: _Case) -> set[str]:
-    return set(_leaf_values(c)) - set(sweep_leaves(coordinates(c.result)))
 
 
 def _distinct_texts(values: Sequence[float | None], digits: int = 3) -> list[str]:
@@ -395,9 +391,10 @@ def _summary_table(cases: list[_Case], primary: str | None, alternatives: list[s
     """The cases with what ranks them: their swept values, status, size, cost and the
     error measures at the last output time; every other number is in ``summary.csv``."""
     times = _output_times(cases)
+    leaves = [_leaf_values(c) for c in cases]
     axes, same = [], []
     for path, header in _axis_columns(cases):
-        values = {repr(_leaf_values(c).get(path)) for c in cases}
+        values = {repr(mine.get(path)) for mine in leaves}
         (axes if len(values) > 1 else same).append((path, header))
     measures = [m for m in (primary, *alternatives) if m]
     last = float(times[-1]) if times else None
@@ -405,7 +402,7 @@ def _summary_table(cases: list[_Case], primary: str | None, alternatives: list[s
     head += [f"{m} at {format_time(last)}" for m in measures] if last is not None else []
     columns: list[list[str]] = [[c.result.case_id for c in cases], [c.result.variant for c in cases]]
     for path, _ in axes:
-        values = [_leaf_values(c).get(path) for c in cases]
+        values = [mine.get(path) for mine in leaves]
         if all(isinstance(v, int | float) and not isinstance(v, bool) or v is None for v in values) and any(isinstance(v, float) for v in values):
             columns.append(_distinct_texts([None if v is None else float(v) for v in values]))
         else:
@@ -421,7 +418,7 @@ def _summary_table(cases: list[_Case], primary: str | None, alternatives: list[s
             columns.append(_distinct_texts([value_at(c.result, m, last) for c in cases]))
     out = ["## Summary", ""]
     if same:
-        out += ["Every case has " + ", ".join(f"{h.split(' [')[0]} = {_leaf_values(cases[0]).get(p)}" + (f" {h.split(' [')[1][:-1]}" if " [" in h else "") for p, h in same) + ".", ""]
+        out += ["Every case has " + ", ".join(f"{h.split(' [')[0]} = {leaves[0].get(p)}" + (f" {h.split(' [')[1][:-1]}" if " [" in h else "") for p, h in same) + ".", ""]
     out += [_row(head), "|" + "---|" * len(head)]
     out += [_row([col[k] for col in columns]) for k in range(len(cases))]
     out += [

@@ -38,6 +38,7 @@ __all__ = [
     "coordinates",
     "decide",
     "format_time",
+    "is_seed",
     "layout_label",
     "series_label",
     "setting_label",
@@ -63,7 +64,9 @@ def _sweep_and_axes(case: Any) -> tuple[Mapping[str, Any], Mapping[str, Mapping[
     return case.sweep, getattr(case, "axes", None) or {}
 
 
-def _is_seed(path: str, axes: Mapping[str, Mapping[str, Any]]) -> bool:
+def is_seed(path: str, axes: Mapping[str, Mapping[str, Any]]) -> bool:
+    """Whether the swept leaf ``path`` is a seed, by a case's recorded ``axes`` (for results
+    written before axes were recorded, ``{}``: whether the leaf is named ``seed``)."""
     if axes:
         return bool(axes.get(path, {}).get("seed", False))
     return path.rsplit(".", 1)[-1] == SEED_KEY  # results without recorded axes
@@ -71,7 +74,7 @@ def _is_seed(path: str, axes: Mapping[str, Mapping[str, Any]]) -> bool:
 
 def _without_seeds(value: Any, path: str, axes: Mapping[str, Mapping[str, Any]]) -> Any:
     if isinstance(value, Mapping) and value:
-        return {k: _without_seeds(v, f"{path}.{k}", axes) for k, v in value.items() if not _is_seed(f"{path}.{k}", axes)}
+        return {k: _without_seeds(v, f"{path}.{k}", axes) for k, v in value.items() if not is_seed(f"{path}.{k}", axes)}
     return value
 
 
@@ -81,7 +84,7 @@ def seed_of(case: Any) -> tuple[Any, ...]:
     :func:`sphkit.contract.components.seed_field`."""
     sweep, axes = _sweep_and_axes(case)
     leaves = sweep_leaves(sweep)
-    return tuple(v for path, v in sorted(leaves.items()) if _is_seed(path, axes))
+    return tuple(v for path, v in sorted(leaves.items()) if is_seed(path, axes))
 
 
 def coordinates(case: Any) -> dict[str, Any]:
@@ -90,7 +93,7 @@ def coordinates(case: Any) -> dict[str, Any]:
     sweep, axes = _sweep_and_axes(case)
     out = {}
     for key, value in sweep.items():
-        if _is_seed(str(key), axes):
+        if is_seed(str(key), axes):
             continue
         kept = _without_seeds(value, str(key), axes)
         if kept != {}:
