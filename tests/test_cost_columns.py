@@ -7,9 +7,10 @@ import json
 import os
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
+
+from tiny_study import tiny_study
 
 from sphkit.run.casedir import TIMING_COLUMNS, CaseResult, collect_results, write_status
 
@@ -34,24 +35,13 @@ def test_compile_time_is_a_timing_column_read_back_from_the_status(tmp_path):
 
 #: Two variants of one scheme, the first 4x cheaper (4x fewer steps) and both below 10 %:
 #: the cheapest below 10 % is "fast", unless the compilation the first case does is counted.
-PARETO_STUDY = textwrap.dedent(
-    """
-    study: order
-    scene: {name: elliptical_drop, layout: {kind: lattice, dx: 0.1}}
-    scheme:
-      kernel: cubic_spline
-      h_factor: 1.3
-      eos: {name: tait, B: 285.714e6, gamma: 7}
-      formulation: symmetric
-      viscosity: {name: monaghan_artificial, alpha: 0.01}
-      corrections: [xsph]
-      integrator: predictor_corrector
-    variants:
-      fast: {timestep: {cfl: 0.4}}
-      slow: {timestep: {cfl: 0.1}}
-    run: {t_end: 1.0e-3, output_times: [1.0e-3]}
-    outputs: {snapshots: none}
-    """
+PARETO_STUDY = tiny_study(
+    "order",
+    1.0e-3,
+    sweep=None,
+    variants="  fast: {timestep: {cfl: 0.4}}\n  slow: {timestep: {cfl: 0.1}}\n",
+    output_times=[1.0e-3],
+    extra="outputs: {snapshots: none}\n",
 )
 
 

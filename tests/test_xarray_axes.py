@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 import xarray as xr
-from tiny_study import one_thread  # noqa: F401 - a fixture
+from tiny_study import one_thread, tiny_study  # noqa: F401 - one_thread is a fixture
 
 import sphkit
 from sphkit.contract.output import read_vtu
@@ -25,32 +25,21 @@ T_END = 1.0e-4
 #: so that every case goes into one Dataset.
 PARTICLES = 81
 
-STUDY = f"""
-study: axes
-scene: {{name: elliptical_drop, layout: {{kind: lattice, dx: 0.2}}}}
-scheme:
-  kernel: cubic_spline
-  h_factor: 1.3
-  eos: {{name: tait, B: 285.714e6, gamma: 7}}
-  formulation: symmetric
-  viscosity: {{name: monaghan_artificial, alpha: 0.01}}
-  corrections: [xsph]
-  integrator: predictor_corrector
-variants:
-  standard: {{}}
-  corrected:
-    formulation: stress_divergence
-    viscosity: {{name: newtonian, mu: 1.0e-3}}
-    corrections: [kernel_renormalisation, gradient_correction]
-run: {{t_end: {T_END!r}, output_times: [{T_END!r}]}}
-sweep:
+STUDY = tiny_study(
+    "axes",
+    T_END,
+    sweep=None,
+    dx=0.2,
+    output_times=[T_END],
+    extra=f"""sweep:
   product:
     scheme.h_factor: [1.2, 1.4]
     scene.layout:
       - {{kind: lattice, dx: 0.2}}
       - {{kind: random, n: {PARTICLES}, seed: 1}}
       - {{kind: random, n: {PARTICLES}, seed: 2}}
-"""
+""",
+)
 
 
 @pytest.fixture(scope="module")

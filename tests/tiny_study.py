@@ -12,11 +12,31 @@ from sphkit.run.casedir import TIMING_COLUMNS as _TIMING
 TIMING_COLUMNS = set(_TIMING)
 
 
-def tiny_study(name: str = "tiny", t_end: float = 4.0e-4, sweep: str | None = "[0.2, 0.3]", extra: str = "") -> str:
-    """Two variants (standard, corrected) and, unless ``sweep`` is None, a CFL sweep."""
+#: The variants of :func:`tiny_study`: the paper's standard and corrected methods.
+STANDARD_AND_CORRECTED = """  standard: {}
+  corrected:
+    formulation: stress_divergence
+    viscosity: {name: newtonian, mu: 1.0e-3}
+    corrections: [kernel_renormalisation, gradient_correction]
+"""
+
+
+def tiny_study(
+    name: str = "tiny",
+    t_end: float = 4.0e-4,
+    sweep: str | None = "[0.2, 0.3]",
+    extra: str = "",
+    *,
+    dx: float = 0.1,
+    variants: str = STANDARD_AND_CORRECTED,
+    output_times: list[float] | None = None,
+) -> str:
+    """Two variants (standard, corrected; or the ``variants`` block given) and, unless
+    ``sweep`` is None, a CFL sweep; output at ``t_end / 2`` and ``t_end`` unless given."""
+    times = output_times if output_times is not None else [t_end / 2, t_end]
     text = f"""
 study: {name}
-scene: {{name: elliptical_drop, layout: {{kind: lattice, dx: 0.1}}}}
+scene: {{name: elliptical_drop, layout: {{kind: lattice, dx: {dx!r}}}}}
 scheme:
   kernel: cubic_spline
   h_factor: 1.3
@@ -26,12 +46,7 @@ scheme:
   corrections: [xsph]
   integrator: predictor_corrector
 variants:
-  standard: {{}}
-  corrected:
-    formulation: stress_divergence
-    viscosity: {{name: newtonian, mu: 1.0e-3}}
-    corrections: [kernel_renormalisation, gradient_correction]
-run: {{t_end: {t_end!r}, output_times: [{t_end / 2!r}, {t_end!r}]}}
+{variants}run: {{t_end: {t_end!r}, output_times: [{", ".join(repr(t) for t in times)}]}}
 """
     if sweep is not None:
         text += f"sweep:\n  product:\n    scheme.timestep.cfl: {sweep}\n"
