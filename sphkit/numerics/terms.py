@@ -14,14 +14,16 @@ Every pair term takes the arguments ``(i, j, P, rx, ry, rz, r, h, w, gx, gy, gz)
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Protocol
+from collections.abc import Callable, Sequence
+from typing import Protocol, TypeVar
 
 import numpy as np
 
 from sphkit.contract.components import IsWall, ScalarPairTerm, ScalarPairTermBoth, VectorPairTerm, VectorPairTermBoth
 from sphkit.contract.jit import njit
 from sphkit.numerics.kernel_eval import as_compiled
+
+T = TypeVar("T", bound=Callable[..., object])
 
 
 class StressTerm(Protocol):
@@ -64,24 +66,24 @@ def no_stress_term(
     return -0.0, -0.0, -0.0
 
 
-def sum_vector_terms(terms: Sequence[VectorPairTerm]) -> VectorPairTerm:
-    """One compiled vector pair term: the sum of ``terms`` (compiled as needed), or the no-op."""
+def _fold(terms: Sequence[T], nothing: T, add: Callable[[T, T], T]) -> T:
+    """The compiled sum of ``terms`` by ``add`` (each compiled as needed), or ``nothing``."""
     if not terms:
-        return no_vector_term
+        return nothing
     total = as_compiled(terms[0])
     for nxt in terms[1:]:
-        total = _add_vector(total, as_compiled(nxt))
+        total = add(total, as_compiled(nxt))
     return total
+
+
+def sum_vector_terms(terms: Sequence[VectorPairTerm]) -> VectorPairTerm:
+    """One compiled vector pair term: the sum of ``terms`` (compiled as needed), or the no-op."""
+    return _fold(terms, no_vector_term, _add_vector)
 
 
 def sum_scalar_terms(terms: Sequence[ScalarPairTerm]) -> ScalarPairTerm:
     """One compiled scalar pair term: the sum of ``terms`` (compiled as needed), or the no-op."""
-    if not terms:
-        return no_scalar_term
-    total = as_compiled(terms[0])
-    for nxt in terms[1:]:
-        total = _add_scalar(total, as_compiled(nxt))
-    return total
+    return _fold(terms, no_scalar_term, _add_scalar)
 
 
 def _add_vector(a: VectorPairTerm, b: VectorPairTerm) -> VectorPairTerm:
@@ -229,22 +231,12 @@ def no_scalar_pair(
 
 def sum_vector_pairs(pairs: Sequence[VectorPairTermBoth]) -> VectorPairTermBoth:
     """One two-sided vector term: the sum of ``pairs``, or the no-op."""
-    if not pairs:
-        return no_vector_pair
-    total = as_compiled(pairs[0])
-    for nxt in pairs[1:]:
-        total = _add_vector_pairs(total, as_compiled(nxt))
-    return total
+    return _fold(pairs, no_vector_pair, _add_vector_pairs)
 
 
 def sum_scalar_pairs(pairs: Sequence[ScalarPairTermBoth]) -> ScalarPairTermBoth:
     """One two-sided scalar term: the sum of ``pairs``, or the no-op."""
-    if not pairs:
-        return no_scalar_pair
-    total = as_compiled(pairs[0])
-    for nxt in pairs[1:]:
-        total = _add_scalar_pairs(total, as_compiled(nxt))
-    return total
+    return _fold(pairs, no_scalar_pair, _add_scalar_pairs)
 
 
 def _add_vector_pairs(a: VectorPairTermBoth, b: VectorPairTermBoth) -> VectorPairTermBoth:
