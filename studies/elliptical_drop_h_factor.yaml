@@ -4,7 +4,8 @@
 # layout (the lattice is not swept), ranks the methods at each h_factor, gives each value
 # its own line style and marker in every figure and its own column in the tables, and the
 # Pareto table keeps the values apart. A seed is only a parameter its component declares
-# one (the random layout's seed). Runs in about 10 s:
+# one (the random layout's seed). Four cases of 1257 particles: about 5 s with the compiled
+# code in numba's cache, about 45 s the first time:
 #
 #   sphkit study run studies/elliptical_drop_h_factor.yaml
 study: elliptical_drop_h_factor
